@@ -1,0 +1,1 @@
+"""JSON Schemas of scenes and workflow configs (installed as package data of pysegregate)."""

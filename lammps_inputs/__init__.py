@@ -1,0 +1,1 @@
+"""LAMMPS input templates (installed as package data of pysegregate)."""

@@ -1,0 +1,1 @@
+"""Continuum model of segregation and diffusion in a 1-D chute layer."""

@@ -1,0 +1,220 @@
+"""Scene files: loading, defaults and validation.
+
+A scene is a plain nested ``dict`` (YAML-serialisable) checked against the JSON Schema in
+``config/schema/scene.schema.yaml``. Closure sections (those with a ``model`` key) list their
+models under the schema keyword ``x-models``; the chosen model's sub-schema is applied, so a
+parameter the model does not use is an error. Cross-field checks live beside the stage that
+needs them and register themselves with :func:`scene_check`.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import jsonschema
+import yaml
+from referencing import Registry, Resource
+
+__all__ = ["SceneError", "load_scene", "validate_scene", "scene_check", "dump_scene", "section_schema"]
+
+
+class SceneError(ValueError):
+    """A scene (or config) value is invalid; the message names the key and the allowed range."""
+
+
+_CHECKS: list[Callable[[dict], None]] = []
+
+
+def scene_check(func: Callable[[dict], None]) -> Callable[[dict], None]:
+    """Register a cross-field check ``func(scene)`` that raises :class:`SceneError`."""
+    _CHECKS.append(func)
+    return func
+
+
+@functools.cache
+def _schemas() -> dict[str, dict]:
+    folder = resources.files("pysegregate.schema")
+    return {
+        entry.name: yaml.safe_load(entry.read_text())
+        for entry in folder.iterdir()
+        if entry.name.endswith(".schema.yaml")
+    }
+
+
+@functools.cache
+def _registry() -> Registry:
+    return Registry().with_resources(
+        (name, Resource.from_contents(schema)) for name, schema in _schemas().items()
+    )
+
+
+def section_schema(name: str, root: str = "scene.schema.yaml") -> dict:
+    """Return the schema of one top-level section, with ``$ref`` resolved."""
+    schema = _schemas()[root]["properties"][name]
+    if "$ref" in schema:
+        schema = _schemas()[schema["$ref"]]
+    return schema
+
+
+def _resolve(schema: dict) -> dict:
+    if "$ref" in schema:
+        return _schemas()[schema["$ref"]]
+    return schema
+
+
+def _describe_error(error: jsonschema.ValidationError, where: str) -> str:
+    parts = [where] if where else []
+    path = ".".join(parts + [str(p) for p in error.absolute_path])
+    key = f"'{path}'" if path else "the scene"
+    value = error.instance
+    v = error.validator
+    bound = error.validator_value
+    if v == "minimum":
+        rule = f"must be >= {bound}"
+    elif v == "exclusiveMinimum":
+        rule = f"must be > {bound}"
+    elif v == "maximum":
+        rule = f"must be <= {bound}"
+    elif v == "exclusiveMaximum":
+        rule = f"must be < {bound}"
+    elif v == "enum":
+        rule = f"must be one of {bound}"
+    elif v == "type":
+        rule = f"must be of type {bound}"
+    elif v == "required":
+        missing = [k for k in bound if k not in value]
+        return f"{key}: missing required key(s) {missing}"
+    elif v == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(set(value) - set(allowed))
+        return f"{key}: unknown key(s) {extra} (allowed: {allowed})"
+    elif v == "oneOf":
+        options = [s.get("enum", s.get("type")) for s in bound]
+        rule = f"must be one of {options}"
+    else:
+        rule = error.message
+    return f"{key} = {value!r}: {rule}"
+
+
+def _validate(instance: Any, schema: dict, where: str) -> None:
+    validator = jsonschema.Draft202012Validator(schema, registry=_registry())
+    errors = sorted(validator.iter_errors(instance), key=lambda e: list(e.absolute_path))
+    if errors:
+        raise SceneError("; ".join(_describe_error(e, where) for e in errors))
+
+
+def _model_schema(section: dict, schema: dict, where: str) -> dict:
+    models = schema["x-models"]
+    name = section.get("model", schema["x-default-model"])
+    if name not in models:
+        raise SceneError(f"'{where}.model' = {name!r}: unknown model (allowed: {sorted(models)})")
+    chosen = models[name]
+    props = {"model": {"const": name}, **chosen.get("properties", {})}
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "required": chosen.get("required", []),
+        "properties": props,
+    }
+
+
+def _fill_defaults(instance: dict, schema: dict, where: str) -> dict:
+    """Return a copy of ``instance`` with schema defaults filled in, validated section-wise."""
+    schema = _resolve(schema)
+    if "x-models" in schema:
+        schema = _model_schema(instance, schema, where)
+        instance = {"model": schema["properties"]["model"]["const"], **instance}
+    out = dict(instance)
+    for key, sub in schema.get("properties", {}).items():
+        sub = _resolve(sub)
+        if key not in out and "default" in sub:
+            out[key] = copy.deepcopy(sub["default"])
+        if isinstance(out.get(key), dict) and (sub.get("properties") or "x-models" in sub):
+            out[key] = _fill_defaults(out[key], sub, f"{where}.{key}" if where else key)
+    _validate(out, schema, where)
+    return out
+
+
+def validate_scene(scene: Mapping) -> dict:
+    """Validate a scene and return a new dict with every default filled in.
+
+    Parameters
+    ----------
+    scene : mapping
+        The scene as read from YAML.
+
+    Returns
+    -------
+    dict
+        The complete scene.
+
+    Raises
+    ------
+    SceneError
+        Naming the offending key and its allowed range.
+    """
+    if not isinstance(scene, Mapping):
+        raise SceneError(f"a scene must be a mapping of sections, got {type(scene).__name__}")
+    full = _fill_defaults(copy.deepcopy(dict(scene)), _schemas()["scene.schema.yaml"], "")
+    _import_stage_checks()
+    for check in _CHECKS:
+        check(full)
+    return full
+
+
+def _import_stage_checks() -> None:
+    # Stage packages register their cross-field checks on import.
+    import pysegregate.continuum  # noqa: F401
+
+
+def load_scene(source: str | Path | Mapping) -> dict:
+    """Read a scene YAML file (or take a mapping) and validate it.
+
+    Parameters
+    ----------
+    source : str, Path or mapping
+        Path of a YAML file, or the scene itself.
+
+    Returns
+    -------
+    dict
+        The validated scene with defaults filled in.
+    """
+    if isinstance(source, Mapping):
+        return validate_scene(source)
+    path = Path(source)
+    if not path.is_file():
+        raise SceneError(f"scene file {path} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise SceneError(f"scene file {path} is not valid YAML: {exc}") from exc
+    try:
+        return validate_scene(data or {})
+    except SceneError as exc:
+        raise SceneError(f"{path}: {exc}") from None
+
+
+def dump_scene(scene: Mapping) -> str:
+    """Serialise a scene to YAML text (the form stored in output attributes)."""
+    return yaml.safe_dump(dict(scene), sort_keys=False)
+
+
+@scene_check
+def _finite_numbers(scene: dict) -> None:
+    def walk(node: Any, where: str) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(value, f"{where}.{key}" if where else key)
+        elif isinstance(node, list):
+            for i, value in enumerate(node):
+                walk(value, f"{where}[{i}]")
+        elif isinstance(node, float) and not math.isfinite(node):
+            raise SceneError(f"'{where}' = {node}: must be a finite number")
+
+    walk(scene, "")
