@@ -1,0 +1,381 @@
+"""Transient 1-D momentum balance of a granular layer on a chute.
+
+The down-slope velocity u(y, t) of a layer of height H on a chute inclined at theta obeys
+
+    du/dt = g sin(theta) + (1 / (phi rho)) d tau / dy,
+    tau   = mu(I) P sign(gammadot),   gammadot = du/dy,
+    I     = |gammadot| d_mix / sqrt(P / rho),
+    P     = phi rho g cos(theta) (H - y)            (hydrostatic),
+
+with the Jop et al. (2006) law mu(I) = mu_s + (mu_m - mu_s) I / (I + I0), g = 1 and the grain
+density rho = 6/pi (units of d, sqrt(d/g), m g / d^2). Boundary conditions: a Navier slip law
+u(0) = l_slip gammadot(0) at the base (l_slip = 0, the default, is no slip) and tau(H) = 0 at the
+free surface (automatic, P(H) = 0).
+
+Regularisation. At gammadot = 0 (the start from rest, and the free surface) the effective
+viscosity mu P / |gammadot| is infinite. We replace |gammadot| by the smooth floor
+|gammadot|_eps = sqrt(gammadot^2 + eps^2) in both I and the sign:
+
+    tau = mu(I_eps) P gammadot / |gammadot|_eps,   I_eps = |gammadot|_eps d_mix / sqrt(P / rho).
+
+This is physics.md §3 ("smooth floor"). tau is smooth and strictly increasing in gammadot (so the
+1-D problem is well posed and Newton-type solvers converge); below eps the material creeps as a
+Newtonian fluid of viscosity mu(I_eps) P / eps, which is how a stopped layer looks here. Where
+gammadot >> eps the relative change of tau is eps^2 / (2 gammadot^2): with the default
+eps = 1e-4 sqrt(g/d) and 200 cells on H = 30 d, below 1e-4 everywhere in a flowing layer.
+
+Discretisation: finite volumes on ``cells`` equal cells with faces at y = 0 and y = H, u at the
+cell centres, tau at the faces (base face from the slip law over half a cell). The source
+g sin(theta) and the stress divergence are exact per cell, so the steady discrete stress is the
+exact tau = phi rho g sin(theta) (H - y) at every face and the steady face shear rate is exactly
+the Bagnold one; the velocity error comes only from summing the face shear rates, and is
+O(dy^(3/2)), set by the (H - y)^(1/2) singularity of the shear rate at the surface.
+
+Time stepping: the viscous term is stiff (rates up to mu P / (eps phi rho dy^2)), so the system
+is integrated implicitly with a variable-order BDF method and the analytic tridiagonal
+Jacobian (the tangent d tau / d gammadot, never the secant viscosity).
+
+Linear relaxation (used to check the solver and to estimate the relaxation time in auto mode):
+around the steady state of a uniform d_mix, perturbations obey dv/dt = d/dy(nu dv/dy) with
+nu = mu'(I) d_mix sqrt(phi g cos(theta) (H - y)) / phi. With s = H - y the eigenfunctions are
+s^(1/4) J_{-1/3}((4/3) sqrt(lambda / A) s^(3/4)), A = mu'(I) d_mix sqrt(phi g cos(theta)) / phi
+(the J_{-1/3} branch has zero flux at the surface), and v = 0 at the base gives the slowest
+decay rate
+
+    lambda_1 = A (3 j / 4)^2 / H^(3/2),   j = first zero of J_{-1/3} (about 1.8663).
+
+See :func:`relaxation_rate`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from scipy.special import jv
+
+__all__ = [
+    "RHO",
+    "MuI",
+    "LayerMomentum",
+    "MomentumRun",
+    "FlowRegimeWarning",
+    "classify",
+    "warn_if_not_flowing",
+    "integrate",
+    "relaxation_rate",
+    "bagnold_velocity",
+]
+
+RHO = 6.0 / math.pi
+"""Grain density in units of m / d^3 (small-particle mass m = 1)."""
+
+
+@dataclass(frozen=True)
+class MuI:
+    """The Jop et al. (2006) friction law mu(I) = mu_s + (mu_m - mu_s) I / (I + I0).
+
+    Parameters
+    ----------
+    mu_s, mu_m : float
+        Static and limiting friction coefficients, 0 < mu_s < mu_m.
+    I0 : float
+        Inertial-number scale, > 0.
+    """
+
+    mu_s: float
+    mu_m: float
+    I0: float
+
+    def __post_init__(self):
+        if not 0 < self.mu_s < self.mu_m:
+            raise ValueError(f"mu(I): need 0 < mu_s < mu_m, got mu_s={self.mu_s}, mu_m={self.mu_m}")
+        if not self.I0 > 0:
+            raise ValueError(f"mu(I): I0 must be > 0, got {self.I0}")
+
+    def mu(self, inertial):
+        """Friction coefficient at inertial number ``inertial`` (>= 0)."""
+        return self.mu_s + (self.mu_m - self.mu_s) * inertial / (inertial + self.I0)
+
+    def dmu(self, inertial):
+        """Derivative d mu / d I."""
+        return (self.mu_m - self.mu_s) * self.I0 / (inertial + self.I0) ** 2
+
+    def regime(self, angle: float) -> str:
+        """Steady-flow regime at chute angle ``angle`` (radians).
+
+        Returns
+        -------
+        str
+            ``"stopped"`` if tan(angle) <= mu_s (no steady flow; a layer at rest stays at rest),
+            ``"accelerating"`` if tan(angle) >= mu_m (friction cannot balance gravity), else
+            ``"flowing"``.
+        """
+        t = math.tan(angle)
+        if t <= self.mu_s:
+            return "stopped"
+        if t >= self.mu_m:
+            return "accelerating"
+        return "flowing"
+
+    def steady_inertial_number(self, angle: float) -> float:
+        """I such that mu(I) = tan(angle); ``ValueError`` outside the flowing range."""
+        if self.regime(angle) != "flowing":
+            lo, hi = (math.degrees(math.atan(m)) for m in (self.mu_s, self.mu_m))
+            raise ValueError(
+                f"chute angle {math.degrees(angle):.3g} deg is outside the steady flowing range "
+                f"{lo:.3g} < angle < {hi:.3g} deg of the mu(I) law (atan(mu_s), atan(mu_m))"
+            )
+        t = math.tan(angle)
+        return self.I0 * (t - self.mu_s) / (self.mu_m - t)
+
+
+@dataclass(frozen=True)
+class LayerMomentum:
+    """Finite-volume operator of the 1-D momentum balance (see the module docstring).
+
+    Parameters
+    ----------
+    angle : float
+        Chute angle theta in radians.
+    height : float
+        Layer height H in d.
+    phi : float
+        Solids volume fraction.
+    rheology : MuI
+        Friction law.
+    cells : int
+        Number of cells (faces at y = 0 and y = H).
+    floor : float
+        Regularisation eps of the shear rate, sqrt(g/d).
+    slip_length : float
+        Navier slip length at the base in d (0: no slip).
+    """
+
+    angle: float
+    height: float
+    phi: float
+    rheology: MuI
+    cells: int
+    floor: float = 1e-4
+    slip_length: float = 0.0
+
+    def __post_init__(self):
+        for name, low in (("height", 0.0), ("phi", 0.0), ("floor", 0.0)):
+            if not getattr(self, name) > low:
+                raise ValueError(f"momentum: {name} must be > {low}, got {getattr(self, name)}")
+        if self.cells < 2:
+            raise ValueError(f"momentum: cells must be >= 2, got {self.cells}")
+        if self.slip_length < 0:
+            raise ValueError(f"momentum: slip_length must be >= 0, got {self.slip_length}")
+
+    @property
+    def dy(self) -> float:
+        """Cell width."""
+        return self.height / self.cells
+
+    @functools.cached_property
+    def y(self) -> np.ndarray:
+        """Cell centres."""
+        return (np.arange(self.cells) + 0.5) * self.dy
+
+    @functools.cached_property
+    def y_faces(self) -> np.ndarray:
+        """Faces 0 .. cells - 1 (the base and the interior faces; the surface carries no stress)."""
+        return np.arange(self.cells) * self.dy
+
+    @functools.cached_property
+    def pressure(self) -> np.ndarray:
+        """Hydrostatic pressure at :attr:`y_faces`."""
+        return self.phi * RHO * math.cos(self.angle) * (self.height - self.y_faces)
+
+    @functools.cached_property
+    def _base_gap(self) -> float:
+        # distance over which u(cell 0) - u_wall is sheared, slip length included
+        return 0.5 * self.dy + self.slip_length
+
+    def face_diameter(self, d_mix) -> np.ndarray:
+        """Mean diameter at :attr:`y_faces` from cell values (or a scalar)."""
+        d = np.broadcast_to(np.asarray(d_mix, dtype=float), (self.cells,))
+        return np.concatenate(([d[0]], 0.5 * (d[1:] + d[:-1])))
+
+    def shear_rate(self, u: np.ndarray) -> np.ndarray:
+        """Shear rate du/dy at :attr:`y_faces` (base from the slip law)."""
+        return np.concatenate(([u[0] / self._base_gap], np.diff(u) / self.dy))
+
+    def _stress_and_tangent(self, u, d_mix):
+        gd = self.shear_rate(u)
+        mag = np.sqrt(gd**2 + self.floor**2)
+        scale = self.face_diameter(d_mix) / np.sqrt(self.pressure / RHO)
+        inertial = mag * scale
+        mu = self.rheology.mu(inertial)
+        tau = mu * self.pressure * gd / mag
+        tangent = self.pressure * (
+            self.rheology.dmu(inertial) * scale * gd**2 / mag**2 + mu * self.floor**2 / mag**3
+        )
+        return tau, tangent
+
+    def stress(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
+        """Shear stress tau at :attr:`y_faces`, m g / d^2."""
+        return self._stress_and_tangent(u, d_mix)[0]
+
+    def acceleration(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
+        """du/dt in every cell for velocities ``u`` and mean diameters ``d_mix`` (cells or scalar)."""
+        tau = np.append(self.stress(u, d_mix), 0.0)
+        return math.sin(self.angle) + np.diff(tau) / (self.phi * RHO * self.dy)
+
+    def jacobian(self, u: np.ndarray, d_mix=1.0) -> sp.csc_matrix:
+        """d acceleration / d u, a tridiagonal sparse matrix."""
+        tangent = self._stress_and_tangent(u, d_mix)[1]
+        k = tangent / (self.phi * RHO * self.dy)
+        g = k / self.dy  # d(tau_f)/d(u_f) / (phi rho dy) for interior faces
+        g[0] = k[0] / self._base_gap
+        upper = np.append(g[1:], 0.0)  # face i+1 of cell i
+        diag = -upper - g
+        return sp.diags([g[1:], diag, g[1:]], [-1, 0, 1], format="csc")
+
+    def steady_velocity(self, d_mix=1.0) -> np.ndarray:
+        """The discrete steady solution (exact Bagnold face shear rates, regularisation ignored)."""
+        inertial = self.rheology.steady_inertial_number(self.angle)
+        gd = inertial * np.sqrt(self.pressure / RHO) / self.face_diameter(d_mix)
+        steps = np.concatenate(([gd[0] * self._base_gap], gd[1:] * self.dy))
+        return np.cumsum(steps)
+
+
+class FlowRegimeWarning(UserWarning):
+    """The chute angle lies outside the steady flowing range of the friction law."""
+
+
+def warn_if_not_flowing(rheology: MuI, angle: float) -> str:
+    """Warn (:class:`FlowRegimeWarning`) if no steady flow exists at ``angle``; return the regime."""
+    regime = rheology.regime(angle)
+    lo, hi = (math.degrees(math.atan(m)) for m in (rheology.mu_s, rheology.mu_m))
+    if regime != "flowing":
+        what = "stop (or never start)" if regime == "stopped" else "accelerate without bound"
+        warnings.warn(
+            f"chute angle {math.degrees(angle):.3g} deg is outside the steady flowing range "
+            f"{lo:.3g} < angle < {hi:.3g} deg: the layer will {what}; the transient run is bounded "
+            "by its end time and reports what the layer did",
+            FlowRegimeWarning,
+            stacklevel=3,
+        )
+    return regime
+
+
+@dataclass(frozen=True)
+class MomentumRun:
+    """Result of :func:`integrate`.
+
+    Attributes
+    ----------
+    t : ndarray, shape (nt,)
+        Output times.
+    u : ndarray, shape (nt, cells)
+        Velocity at the cell centres.
+    outcome : str
+        What the layer did by the end: ``"flowing"``, ``"stopped"`` or ``"accelerating"``
+        (see :func:`classify`).
+    """
+
+    t: np.ndarray
+    u: np.ndarray
+    outcome: str
+
+
+def classify(model: LayerMomentum, u: np.ndarray, duration: float, d_mix=1.0) -> str:
+    """Say what a layer with velocity ``u`` is doing after a run of length ``duration``.
+
+    ``"accelerating"`` if at the current mean acceleration the mean velocity would still grow by
+    more than 10 % over another ``duration``; ``"stopped"`` if the largest shear rate is below
+    ten times the regularisation floor (creep); else ``"flowing"``.
+    """
+    accel = float(np.mean(model.acceleration(u, d_mix)))
+    if accel * duration > 0.1 * max(float(np.mean(u)), model.floor * model.height):
+        return "accelerating"
+    if float(np.max(np.abs(model.shear_rate(u)))) < 10 * model.floor:
+        return "stopped"
+    return "flowing"
+
+
+def integrate(
+    model: LayerMomentum,
+    times,
+    u0=None,
+    d_mix=1.0,
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+) -> MomentumRun:
+    """Integrate the momentum balance at fixed ``d_mix`` from ``u0`` (default: rest).
+
+    Parameters
+    ----------
+    model : LayerMomentum
+    times : array_like
+        Increasing output times, starting at the initial time.
+    u0 : array_like, optional
+        Initial velocity at the cell centres; zeros (rest) by default.
+    d_mix : float or array_like
+        Mean diameter per cell (constant in time here).
+    rtol, atol : float
+        Tolerances of the BDF integrator.
+
+    Returns
+    -------
+    MomentumRun
+
+    Warns
+    -----
+    FlowRegimeWarning
+        If the angle is outside the steady flowing range (the run still goes to ``times[-1]``).
+    """
+    warn_if_not_flowing(model.rheology, model.angle)
+    times = np.asarray(times, dtype=float)
+    u0 = np.zeros(model.cells) if u0 is None else np.asarray(u0, dtype=float)
+    # scipy's BDF computes nextafter(0, inf), a subnormal, for its minimum step at t = 0
+    with np.errstate(under="ignore"):
+        sol = solve_ivp(
+            lambda t, u: model.acceleration(u, d_mix),
+            (times[0], times[-1]),
+            u0,
+            method="BDF",
+            t_eval=times,
+            jac=lambda t, u: model.jacobian(u, d_mix),
+            rtol=rtol,
+            atol=atol,
+        )
+    if not sol.success:
+        raise RuntimeError(f"momentum integration failed at t = {sol.t[-1]:.6g}: {sol.message}")
+    u = sol.y.T
+    return MomentumRun(times, u, classify(model, u[-1], times[-1] - times[0], d_mix))
+
+
+@functools.cache
+def _first_zero_j_minus_third() -> float:
+    return brentq(lambda x: jv(-1.0 / 3.0, x), 1.0, 2.5, xtol=1e-14)
+
+
+def relaxation_rate(angle: float, height: float, phi: float, rheology: MuI, d_mix: float = 1.0) -> float:
+    """Slowest decay rate lambda_1 of linear perturbations of the steady no-slip flow, sqrt(g/d).
+
+    lambda_1 = A (3 j / 4)^2 H^(-3/2) with A = mu'(I) d_mix sqrt(phi cos(theta)) / phi and j the
+    first zero of J_{-1/3} (derivation in the module docstring). The velocity relaxation time is
+    1 / lambda_1.
+    """
+    inertial = rheology.steady_inertial_number(angle)
+    a = rheology.dmu(inertial) * d_mix * math.sqrt(phi * math.cos(angle)) / phi
+    return a * (0.75 * _first_zero_j_minus_third()) ** 2 / height**1.5
+
+
+def bagnold_velocity(y, angle: float, height: float, phi: float, rheology: MuI, d: float = 1.0):
+    """Steady monodisperse no-slip profile (2/3)(I/d) sqrt(phi cos(theta)) [H^1.5 - (H - y)^1.5]."""
+    inertial = rheology.steady_inertial_number(angle)
+    y = np.asarray(y, dtype=float)
+    return (2.0 / 3.0) * inertial / d * math.sqrt(phi * math.cos(angle)) * (
+        height**1.5 - (height - y) ** 1.5
+    )
