@@ -1,0 +1,90 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+$id: config.schema.yaml
+title: pysegregate workflow configuration
+description: >
+  The Snakemake workflow's config (config/config.yaml, config/paper.yaml). `sweep` lists the
+  scenes; `scene` holds the sections every scene shares (the same sections as a scene file, see
+  scene.schema.yaml, minus `mixture` and the angle, which the sweep sets); `resources` sets how
+  jobs run. Each scene is then validated in full by pysegregate.load_scene.
+type: object
+additionalProperties: false
+required: [sweep]
+properties:
+  sweep:
+    description: >
+      The scenes to run, as a list of blocks; each block is the full product size_ratios x initial x
+      f_large x angles_deg. A scene listed by two blocks runs once.
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [size_ratios, initial, f_large, angles_deg]
+      properties:
+        size_ratios:
+          description: Size ratios r = d_L / d of the block (each 1 <= r <= 10).
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {$ref: "scene.schema.yaml#/properties/mixture/properties/size_ratio"}
+        initial:
+          description: Initial configurations of the block (lnb, snb, mixed).
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items:
+            description: lnb (large near base), snb (small near base) or mixed.
+            type: string
+            enum: [lnb, snb, mixed]
+        f_large:
+          description: Mean large-species volume fractions of the block (each 0 < f_L < 1).
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {$ref: "scene.schema.yaml#/properties/mixture/properties/f_large"}
+        angles_deg:
+          description: Chute inclinations of the block in degrees (each 0 < theta < 90).
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {$ref: "scene.schema.yaml#/properties/flow/properties/angle_deg"}
+  scene:
+    description: >
+      Scene sections shared by every scene of the sweep; the keys, types and ranges are those of
+      scene.schema.yaml (closure sections are checked per model by pysegregate.load_scene).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      flow:
+        description: The chute and the layer; the angle is not set here but by the sweep.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          height: {$ref: "scene.schema.yaml#/properties/flow/properties/height"}
+          phi: {$ref: "scene.schema.yaml#/properties/flow/properties/phi"}
+      rheology: {$ref: "scene.schema.yaml#/properties/rheology"}
+      segregation: {$ref: "scene.schema.yaml#/properties/segregation"}
+      diffusion: {$ref: "scene.schema.yaml#/properties/diffusion"}
+      momentum: {$ref: "scene.schema.yaml#/properties/momentum"}
+      continuum: {$ref: "scene.schema.yaml#/properties/continuum"}
+      dem: {$ref: "dem.schema.yaml"}
+      reduce: {$ref: "reduce.schema.yaml"}
+  resources:
+    description: How the jobs run on this machine (a cluster profile may override them per rule).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      dem_ranks:
+        description: MPI ranks (cores) of one DEM job; LAMMPS splits the box along the flow direction.
+        type: integer
+        minimum: 1
+        maximum: 4096
+        default: 1
+      mpiexec:
+        description: MPI launcher used when dem_ranks > 1 (mpiexec from the mpich wheel; srun on SLURM).
+        type: string
+        minLength: 1
+        default: mpiexec

@@ -1,0 +1,93 @@
+"""Sweeps: from a workflow config to one scene per point of the sweep.
+
+The workflow config (``config/config.yaml``, schema ``config/schema/config.schema.yaml``) lists
+blocks of size ratios x initial configurations x compositions x angles, plus the scene sections
+every scene shares. Each point becomes a scene with an explicit string id such as
+``r1.25_fL0.5_lnb_th25``; the Snakefile uses these ids as its only wildcard, so no float is ever
+parsed back from a file name.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+from typing import Mapping
+
+from pysegregate.scene import SceneError, validate_scene
+
+__all__ = ["scene_id", "build_scenes", "stage_settings", "STAGE_SECTIONS"]
+
+# The scene sections each stage reads: a change in one of them reruns that stage (and what
+# depends on its outputs), a change elsewhere does not.
+STAGE_SECTIONS = {
+    "dem": ("mixture", "flow", "dem"),
+    "reduce": ("reduce",),
+    "calibrate": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum"),
+    "solve": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum", "continuum"),
+}
+
+
+def scene_id(size_ratio: float, f_large: float, initial: str, angle_deg: float) -> str:
+    """Return the id of one sweep point, e.g. ``r2_fL0.5_lnb_th25``.
+
+    Numbers are written with up to six significant digits (``format(x, "g")``).
+    """
+    return f"r{size_ratio:g}_fL{f_large:g}_{initial}_th{angle_deg:g}"
+
+
+def _points(sweep: list[Mapping]):
+    for block in sweep:
+        yield from itertools.product(
+            block["size_ratios"], block["f_large"], block["initial"], block["angles_deg"]
+        )
+
+
+def build_scenes(config: Mapping) -> dict[str, dict]:
+    """Return ``{scene id: scene}`` for every point of the config's sweep, in sweep order.
+
+    Each scene is the config's shared ``scene`` sections plus ``name``, ``mixture`` and
+    ``flow.angle_deg`` from the sweep point. Every scene is validated with
+    :func:`pysegregate.validate_scene`; the scenes returned are as written in the config (no
+    defaults filled), so that they read like the config that made them.
+
+    Parameters
+    ----------
+    config : mapping
+        The workflow config, already checked against ``config.schema.yaml``.
+
+    Raises
+    ------
+    SceneError
+        If a scene is invalid (the message names the scene, the config key and the allowed range)
+        or two different sweep points would share an id.
+    """
+    scenes: dict[str, dict] = {}
+    points: dict[str, tuple] = {}
+    for point in _points(config["sweep"]):
+        size_ratio, f_large, initial, angle = point
+        sid = scene_id(size_ratio, f_large, initial, angle)
+        if sid in points:
+            if points[sid] != point:
+                raise SceneError(
+                    f"'sweep': points {points[sid]} and {point} both give scene id {sid!r}; "
+                    "values must differ in their first six significant digits"
+                )
+            continue
+        scene = {
+            "name": sid,
+            "mixture": {"size_ratio": size_ratio, "f_large": f_large, "initial": initial},
+            **copy.deepcopy(dict(config.get("scene", {}))),
+        }
+        scene["flow"] = {"angle_deg": angle, **scene.get("flow", {})}
+        try:
+            validate_scene(scene)
+        except SceneError as exc:
+            raise SceneError(f"config 'scene' section, in scene {sid}: {exc}") from None
+        points[sid] = point
+        scenes[sid] = scene
+    return scenes
+
+
+def stage_settings(scene: Mapping, stage: str) -> dict:
+    """Return the sections of ``scene`` that ``stage`` reads (see :data:`STAGE_SECTIONS`)."""
+    return {key: scene[key] for key in STAGE_SECTIONS[stage] if key in scene}

@@ -1,0 +1,23 @@
+# Config validation and the scene table shared by every rule.
+
+import re
+
+from snakemake.utils import validate
+
+from pysegregate.sweep import build_scenes, stage_settings
+
+
+validate(config, "../../config/schema/config.schema.yaml")
+
+# {scene id: scene}; ids are explicit strings, never numbers parsed back from paths.
+SCENES = build_scenes(config)
+SCENE_IDS = list(SCENES)
+
+
+wildcard_constraints:
+    scene="|".join(map(re.escape, SCENE_IDS)),
+
+
+def settings(stage):
+    """Params function: the scene sections `stage` reads, so that editing them reruns it."""
+    return lambda wildcards: stage_settings(SCENES[wildcards.scene], stage)
