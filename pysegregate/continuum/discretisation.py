@@ -31,7 +31,7 @@ import numpy as np
 from pysegregate.continuum.flow import FlowState
 from pysegregate.continuum.grid import Grid
 
-__all__ = ["SegregationOperator", "BANDS"]
+__all__ = ["SegregationOperator", "SegregationSystem", "BANDS"]
 
 BANDS = (2, 2)
 """Lower and upper bandwidths of :meth:`SegregationOperator.jacobian`."""
@@ -120,3 +120,35 @@ class SegregationOperator:
             ab[3 - m, cols[ok]] += cm[ok] / dy
             ab[2 - m, cols[ok]] -= cm[ok] / dy
         return ab
+
+
+class SegregationSystem:
+    """The semi-discrete system df/dt = R(f; flow.state(f)) for :func:`~.timestep.integrate`.
+
+    Parameters
+    ----------
+    operator : SegregationOperator
+    flow : flow model or None
+        Anything with ``state(f) -> FlowState``; None when no closure reads the flow.
+    """
+
+    bands = BANDS
+
+    def __init__(self, operator: SegregationOperator, flow=None):
+        self.operator, self.flow = operator, flow
+
+    def _state(self, f):
+        return None if self.flow is None else self.flow.state(f)
+
+    def rhs(self, f: np.ndarray) -> np.ndarray:
+        """df/dt."""
+        return self.operator.rhs(f, self._state(f))
+
+    def jacobian(self, f: np.ndarray) -> np.ndarray:
+        """Banded d(df/dt)/df."""
+        return self.operator.jacobian(f, self._state(f))
+
+    @staticmethod
+    def check(f: np.ndarray) -> bool:
+        """True if 0 <= f <= 1 everywhere (a step that breaks this is rejected, never clipped)."""
+        return bool(f.min() >= 0.0 and f.max() <= 1.0)

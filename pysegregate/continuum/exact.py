@@ -1,0 +1,199 @@
+"""Exact solutions used to check the solver (physics.md §2.2 and §4).
+
+Constant-coefficient model (Gray & Thornton 2005; Gray & Chugunov 2006), f the large fraction,
+
+    df/dt + d/dy [q f (1 - f)] = D d^2 f / dy^2,   zero flux at y = 0, H,
+
+with z = y / H and Pe = q H / D:
+
+* :func:`steady_logistic`: f_s(z) = 1 / (1 + (a / b) e^{-Pe z}), b = (e^{Pe f} - 1) / (e^{Pe} - 1),
+  a = 1 - b;
+* :func:`cole_hopf`: the transient series from an lnb, snb or mixed start, via f = Psi_z / (Pe Psi)
+  with Psi_t = (D / H^2)(Psi_zz - Pe Psi_z), Psi fixed at both ends (accurate up to Pe ~ 100);
+* :func:`shock_centre_of_mass`: the zero-diffusion centres of mass from a mixed start.
+
+Particle-force model with the quasi-steady flow (§2.2): :func:`particle_force_steady` integrates
+the zero-flux condition f v_seg = D df/dy, in which the shear rate cancels:
+
+    df/deta = Lambda f (1 - f)(1 + k f) / [(1 + (r - 1) f)^2 (1 - eta)],
+    Lambda = alpha0 r^2 / (6 c phi b tan(theta)),
+
+in closed form by partial fractions, G(f) = -Lambda ln(1 - eta) + C, with C fixed by the mean.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+__all__ = [
+    "steady_logistic",
+    "cole_hopf",
+    "shock_centre_of_mass",
+    "particle_force_steady",
+    "lambda_group",
+]
+
+
+def _steady_coefficients(pe: float, f_mean: float):
+    b = np.expm1(pe * f_mean) / np.expm1(pe)
+    return 1.0 - b, b
+
+
+def steady_logistic(z, pe: float, f_mean: float) -> np.ndarray:
+    """Steady large fraction of the constant model at heights ``z = y / H``."""
+    a, b = _steady_coefficients(pe, f_mean)
+    return 1.0 / (1.0 + (a / b) * np.exp(-pe * np.asarray(z, dtype=float)))
+
+
+def _sine_integral(kappa: float, n: np.ndarray, z1: float, z2: float) -> np.ndarray:
+    """2 * integral_{z1}^{z2} e^{kappa z} sin(n pi z) dz for each n."""
+    k = n * np.pi
+
+    def antiderivative(z):
+        return np.exp(kappa * z) * (kappa * np.sin(k * z) - k * np.cos(k * z))
+
+    return 2.0 * (antiderivative(z2) - antiderivative(z1)) / (kappa**2 + k**2)
+
+
+def _cole_hopf_coefficients(pe: float, f_mean: float, initial: str, n: np.ndarray) -> np.ndarray:
+    a, b = _steady_coefficients(pe, f_mean)
+    half = 0.5 * pe
+    steady = a * _sine_integral(-half, n, 0.0, 1.0) + b * _sine_integral(half, n, 0.0, 1.0)
+    if initial == "mixed":
+        start = _sine_integral(pe * (f_mean - 0.5), n, 0.0, 1.0)
+    elif initial == "lnb":
+        start = _sine_integral(half, n, 0.0, f_mean) + np.exp(pe * f_mean) * _sine_integral(
+            -half, n, f_mean, 1.0
+        )
+    elif initial == "snb":
+        start = _sine_integral(-half, n, 0.0, 1.0 - f_mean) + np.exp(-pe * (1.0 - f_mean)) * (
+            _sine_integral(half, n, 1.0 - f_mean, 1.0)
+        )
+    else:
+        raise ValueError(f"initial must be 'lnb', 'snb' or 'mixed', got {initial!r}")
+    return start - steady
+
+
+def cole_hopf(z, t: float, pe: float, diffusivity: float, f_mean: float, initial: str,
+              modes: int = 400) -> np.ndarray:
+    """Transient large fraction of the constant model at heights ``z = y / H`` and time ``t``.
+
+    Parameters
+    ----------
+    z : array_like
+        Heights over the layer height, in [0, 1].
+    t : float
+        Time (> 0 for step data; the series converges slowly at t = 0).
+    pe : float
+        Peclet number q H / D (<= about 100 in double precision).
+    diffusivity : float
+        D / H^2 in 1 / time.
+    f_mean : float
+        Mean large fraction.
+    initial : {"lnb", "snb", "mixed"}
+    modes : int
+        Number of Fourier modes.
+    """
+    z = np.asarray(z, dtype=float)[..., None]
+    n = np.arange(1, modes + 1)
+    a, b = _steady_coefficients(pe, f_mean)
+    c = _cole_hopf_coefficients(pe, f_mean, initial, n) * np.exp(
+        -diffusivity * (n**2 * np.pi**2 + 0.25 * pe**2) * t
+    )
+    k = n * np.pi
+    envelope = np.exp(0.5 * pe * z[..., 0])
+    psi = a + b * np.exp(pe * z[..., 0]) + envelope * (c * np.sin(k * z)).sum(-1)
+    dpsi = b * pe * np.exp(pe * z[..., 0]) + envelope * (
+        c * (k * np.cos(k * z) + 0.5 * pe * np.sin(k * z))
+    ).sum(-1)
+    return dpsi / (pe * psi)
+
+
+def shock_centre_of_mass(tau, f_mean: float):
+    """Zero-diffusion centres of mass over H from a mixed start, at tau = q t / H.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        y_com_L / H and y_com_S / H (complete segregation for tau >= 1).
+    """
+    s = np.minimum(np.asarray(tau, dtype=float), 1.0)
+    g = s - 0.5 * s**2
+    return 0.5 + (1.0 - f_mean) * g, 0.5 - f_mean * g
+
+
+def lambda_group(scene: dict) -> float:
+    """Lambda = alpha0 r^2 / (6 c phi b tan(theta)) of a particle_force / shear_rate scene."""
+    r = scene["mixture"]["size_ratio"]
+    seg, flow = scene["segregation"], scene["flow"]
+    theta = np.radians(flow["angle_deg"])
+    return seg["alpha0"] * r**2 / (6.0 * seg["c"] * flow["phi"] * scene["diffusion"]["b"] * np.tan(theta))
+
+
+def _g_of_logit(s, r: float, k: float):
+    """G(f) of the partial-fraction integral, written in the logit s = ln(f / (1 - f))."""
+    log_f = -np.logaddexp(0.0, -s)
+    log_1mf = -np.logaddexp(0.0, s)
+    f = np.exp(log_f)
+    if k == 0.0:
+        last = -((r - 1.0) ** 2) * f
+    else:
+        last = -((k - r + 1.0) ** 2) / (k * (k + 1.0)) * np.log1p(k * f)
+    return log_f - r**2 / (1.0 + k) * log_1mf + last
+
+
+def _invert(target, r, k):
+    """f with G(f) = target (vectorised bisection in the logit; G is increasing)."""
+    lo = np.full_like(target, -750.0)
+    hi = np.full_like(target, 750.0)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        above = _g_of_logit(mid, r, k) > target
+        hi = np.where(above, mid, hi)
+        lo = np.where(above, lo, mid)
+    return 1.0 / (1.0 + np.exp(-0.5 * (lo + hi)))
+
+
+def particle_force_steady(eta, lam: float, r: float, f_mean: float, k: float | None = None,
+                          nodes: int = 400):
+    """Steady large fraction of the particle-force model at heights ``eta = y / H`` in [0, 1).
+
+    Parameters
+    ----------
+    eta : array_like
+        Heights over H (below 1).
+    lam : float
+        Lambda (see :func:`lambda_group`), > 0.
+    r : float
+        Size ratio.
+    f_mean : float
+        Mean large fraction.
+    k : float, optional
+        Concentration coefficient (default r).
+    nodes : int
+        Gauss-Legendre nodes for the mean (the profile is smooth on [0, 1)).
+
+    Returns
+    -------
+    f : ndarray
+        Large fraction at ``eta``.
+    y_com : (float, float)
+        Centres of mass of large and small over H.
+    """
+    k = r if k is None else k
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    # substitution eta = 1 - (1 - u)^2 concentrates nodes at the surface boundary layer
+    u = 0.5 * (x + 1.0)
+    q_eta = 1.0 - (1.0 - u) ** 2
+    q_w = 0.5 * w * 2.0 * (1.0 - u)
+    depth_term = -lam * np.log1p(-q_eta)
+
+    def mean_minus(c):
+        return float(q_w @ _invert(depth_term + c, r, k)) - f_mean
+
+    c = brentq(mean_minus, -200.0, 200.0, xtol=1e-13)
+    fq = _invert(depth_term + c, r, k)
+    com = (float(q_w @ (q_eta * fq)) / f_mean, float(q_w @ (q_eta * (1.0 - fq))) / (1.0 - f_mean))
+    eta = np.asarray(eta, dtype=float)
+    return _invert(-lam * np.log1p(-eta) + c, r, k), com

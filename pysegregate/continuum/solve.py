@@ -1,0 +1,107 @@
+"""Scene in, prediction out: ``solve(scene) -> xarray.Dataset``.
+
+The dataset follows the project's netCDF contract: dims ``time``, ``y``; ``f_L(time, y)`` (cell
+averages), ``y_com_L(time)``, ``y_com_S(time)`` (heights above the base), every variable with
+``units`` and ``long_name``; global attributes ``scene`` (YAML text) and solver statistics.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import xarray as xr
+
+from pysegregate.continuum.closures import diffusion_closure, segregation_closure
+from pysegregate.continuum.discretisation import SegregationOperator, SegregationSystem
+from pysegregate.continuum.flow import flow_model
+from pysegregate.continuum.grid import Grid
+from pysegregate.continuum.initial import initial_profile
+from pysegregate.continuum.timestep import integrate
+from pysegregate.io import write_netcdf
+from pysegregate.scene import dump_scene, validate_scene
+
+__all__ = ["solve", "write_prediction", "build_system", "output_times", "reference_time"]
+
+
+def build_system(scene: dict) -> tuple[Grid, SegregationSystem]:
+    """Grid and semi-discrete system of a validated scene (only the named closures are built)."""
+    grid = Grid(scene["flow"]["height"], scene["continuum"]["cells"])
+    segregation, diffusion = segregation_closure(scene), diffusion_closure(scene)
+    needs_flow = segregation.needs_flow or diffusion.needs_flow
+    flow = flow_model(scene, grid) if needs_flow else None
+    return grid, SegregationSystem(SegregationOperator(grid, segregation, diffusion), flow)
+
+
+def output_times(settings: dict) -> np.ndarray:
+    """The requested output times: ``output_times`` if given, else ``n_out`` from 0 to t_end."""
+    if settings["output_times"] is not None:
+        return np.asarray(settings["output_times"], dtype=float)
+    return np.linspace(0.0, settings["t_end"], settings["n_out"])
+
+
+def reference_time(grid: Grid, system: SegregationSystem, f: np.ndarray) -> float:
+    """t_ref = 1 / max(max w / H, max D / H^2) at the interior faces for the composition ``f``.
+
+    w = v_seg / (1 - f) is the segregation mobility, so H / max w is the segregation time and
+    H^2 / max D the diffusion time; the steady-state criterion is max |df/dt| t_ref < steady_tol.
+    """
+    state = system._state(f)
+    mean = 0.5 * (f[1:] + f[:-1])
+    w = system.operator.segregation(mean, state)[0]
+    d = system.operator.diffusion(mean, state)[0]
+    return 1.0 / max(w.max() / grid.height, d.max() / grid.height**2)
+
+
+def solve(scene: Mapping) -> xr.Dataset:
+    """Solve the continuum segregation model of a scene.
+
+    Parameters
+    ----------
+    scene : mapping
+        A scene (validated here; defaults filled in).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``f_L(time, y)``, ``y_com_L(time)``, ``y_com_S(time)``; attributes ``scene`` and the
+        solver statistics (``steps``, ``jacobian_evaluations``, ...; ``steady_time`` when the
+        steady criterion was met).
+    """
+    scene = validate_scene(scene)
+    settings = scene["continuum"]
+    grid, system = build_system(scene)
+    f0 = initial_profile(grid, scene["mixture"]["initial"], scene["mixture"]["f_large"])
+    steady_rate = None
+    if settings["stop_at_steady"]:
+        steady_rate = settings["steady_tol"] / reference_time(grid, system, f0)
+    run = integrate(system, f0, output_times(settings), settings["rtol"], settings["atol"], steady_rate)
+    return to_dataset(grid, run, scene)
+
+
+def to_dataset(grid: Grid, run, scene: dict) -> xr.Dataset:
+    """Pack a :class:`~.timestep.Trajectory` into the netCDF-contract dataset."""
+    f = run.states
+    attrs = {"scene": dump_scene(scene), "solver": "finite volume (van Leer, Gray-Thornton "
+             "splitting) + TR-BDF2 with error control", **run.stats}
+    if run.steady_time is not None:
+        attrs["steady_time"] = run.steady_time
+    ds = xr.Dataset(
+        {
+            "f_L": (("time", "y"), f, {"units": "1", "long_name": "large-species volume fraction among the solids (cell average)"}),
+            "y_com_L": ("time", grid.centre_of_mass(f), {"units": "d", "long_name": "centre of mass of the large species above the base"}),
+            "y_com_S": ("time", grid.centre_of_mass(1.0 - f), {"units": "d", "long_name": "centre of mass of the small species above the base"}),
+        },
+        coords={
+            "time": ("time", run.times, {"units": "sqrt(d/g)", "long_name": "time since the tilt"}),
+            "y": ("y", grid.centres, {"units": "d", "long_name": "height above the base (cell centre)"}),
+        },
+        attrs=attrs,
+    )
+    return ds
+
+
+def write_prediction(scene: Mapping, path: str | Path) -> Path:
+    """Solve ``scene`` and write the prediction netCDF atomically to ``path``."""
+    return write_netcdf(solve(scene), path)

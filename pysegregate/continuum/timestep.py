@@ -1,0 +1,213 @@
+"""Adaptive implicit time integration: TR-BDF2 with an embedded, stiffly filtered error estimate.
+
+One step of size h from (t, y) (Bank et al. 1985; Hosea & Shampine 1996), gamma = 2 - sqrt(2),
+d = gamma / 2:
+
+    y_g - d h R(y_g) = y + d h R(y)                              (trapezoidal stage to t + gamma h)
+    y_1 - d h R(y_1) = [y_g - (1 - gamma)^2 y] / (gamma (2 - gamma))     (BDF2 stage to t + h)
+
+Both stages share the matrix M = I - d h J (J = dR/dy at the start of the step) and are solved by
+a simplified Newton iteration with :func:`scipy.linalg.solve_banded`; because the Jacobian of a
+conservative operator has zero column sums, every Newton update conserves sum(y) exactly.
+The method is L-stable and second order. The local error is estimated as
+
+    e = M^{-1} (-3 gamma^2 + 4 gamma - 2) / (6 (2 - gamma)) h [z_0 / gamma - z_g / (gamma (1 - gamma))
+        + z_1 / (1 - gamma)],
+
+z = R at the three stage points (Shampine's filter M^{-1} keeps stiff components from spoiling
+it). A step is accepted when max |e_i| / (atol + rtol max(|y_i|, |y_1,i|)) <= 1 **and** the
+system's ``check(y_1)`` holds (for the segregation model: 0 <= f <= 1); otherwise it is redone
+with a smaller h. Values at output times between steps come from the cubic Hermite interpolant of
+(y, z_0, y_1, z_1) (it conserves sum(y) because sum(z) = 0); should it fail ``check``, the step is
+shortened to end exactly on the output time.
+
+Steady-state stop: with ``steady_rate`` given, the run is declared steady once max |dy/dt| <
+steady_rate after an accepted step; it then continues to the next output time and ends there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import solve_banded
+
+__all__ = ["integrate", "Trajectory"]
+
+GAMMA = 2.0 - math.sqrt(2.0)
+D = GAMMA / 2.0
+W_G = 1.0 / (GAMMA * (2.0 - GAMMA))
+W_0 = -((1.0 - GAMMA) ** 2) / (GAMMA * (2.0 - GAMMA))
+ERR = (-3.0 * GAMMA**2 + 4.0 * GAMMA - 2.0) / (6.0 * (2.0 - GAMMA))
+NEWTON_TOL = 0.03
+NEWTON_MAXITER = 8
+
+
+@dataclass
+class Trajectory:
+    """States at the output times, with solver statistics.
+
+    Attributes
+    ----------
+    times : ndarray, shape (k,)
+    states : ndarray, shape (k, n)
+    steady_time : float or None
+        Time at which the steady criterion was met (None if never or not asked).
+    stats : dict
+        ``steps`` (accepted), ``rejected_error``, ``rejected_check``, ``newton_failures``,
+        ``newton_iterations``, ``rhs_evaluations``, ``jacobian_evaluations``.
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    steady_time: float | None = None
+    stats: dict = field(default_factory=dict)
+
+
+class _Newton:
+    """Simplified Newton solver of x - d h R(x) = c with a fixed banded matrix."""
+
+    def __init__(self, system, stats):
+        self.system, self.stats = system, stats
+
+    def matrix(self, jac: np.ndarray, h: float) -> np.ndarray:
+        m = -D * h * jac
+        m[self.system.bands[1]] += 1.0
+        self.m = m
+        return m
+
+    def solve(self, c, guess, dh, scale):
+        x = guess
+        previous = math.inf
+        for _ in range(NEWTON_MAXITER):
+            residual = c + dh * self.system.rhs(x) - x
+            self.stats["rhs_evaluations"] += 1
+            self.stats["newton_iterations"] += 1
+            delta = solve_banded(self.system.bands, self.m, residual, check_finite=False)
+            x = x + delta
+            size = np.max(np.abs(delta) / scale)
+            if not np.isfinite(size) or size > 2.0 * previous:
+                return None
+            if size < NEWTON_TOL:
+                return x
+            previous = size
+        return None
+
+
+def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None) -> Trajectory:
+    """Integrate dy/dt = system.rhs(y) from t = 0 and return y at ``output_times``.
+
+    Parameters
+    ----------
+    system : object
+        Provides ``rhs(y)``, ``jacobian(y)`` (banded), ``bands = (lower, upper)`` and
+        ``check(y) -> bool``.
+    y0 : ndarray
+        State at t = 0 (must pass ``check``).
+    output_times : sequence of float
+        Increasing times >= 0.
+    rtol, atol : float
+        Tolerances of the local error control.
+    steady_rate : float, optional
+        Stop at the first output time after max |dy/dt| < steady_rate.
+    h0 : float, optional
+        First trial step; by default 1e-2 |y| / |dy/dt| in the scaled norm.
+
+    Returns
+    -------
+    Trajectory
+    """
+    out_t = np.asarray(output_times, dtype=float)
+    if out_t.ndim != 1 or out_t.size == 0 or out_t[0] < 0 or np.any(np.diff(out_t) <= 0):
+        raise ValueError("output_times must be a non-empty, strictly increasing list of times >= 0")
+    y = np.array(y0, dtype=float)
+    if not system.check(y):
+        raise ValueError("the initial state fails the system's check (bounds)")
+    stats = dict.fromkeys(
+        ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
+         "rhs_evaluations", "jacobian_evaluations"), 0)
+    newton = _Newton(system, stats)
+    states = []
+    k = 0
+    while k < out_t.size and out_t[k] == 0.0:
+        states.append(y.copy())
+        k += 1
+    t, t_end = 0.0, out_t[-1]
+    z0 = system.rhs(y)
+    stats["rhs_evaluations"] += 1
+    if h0 is None:
+        scale = atol + rtol * np.abs(y)
+        rate = np.max(np.abs(z0) / scale)
+        h0 = 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
+    h = min(h0, t_end)
+    steady_time = None
+    jac = None
+    while k < out_t.size:
+        if jac is None:
+            jac = system.jacobian(y)
+            stats["jacobian_evaluations"] += 1
+        h = min(h, out_t[-1] - t)
+        if t + h > t_end - 1e-12 * t_end:
+            h = t_end - t
+        if h <= 1e-14 * max(t, 1.0):
+            raise RuntimeError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
+        newton.matrix(jac, h)
+        dh = D * h
+        scale = atol + rtol * np.abs(y)
+        yg = newton.solve(y + dh * z0, y + GAMMA * h * z0, dh, scale)
+        if yg is not None:
+            zg = (yg - y) / dh - z0
+            rhs_1 = W_G * yg + W_0 * y
+            y1 = newton.solve(rhs_1, yg + (1.0 - GAMMA) * h * zg, dh, scale)
+        if yg is None or y1 is None:
+            stats["newton_failures"] += 1
+            h *= 0.25
+            continue
+        z1 = (y1 - rhs_1) / dh
+        est = ERR * h * (z0 / GAMMA - zg / (GAMMA * (1.0 - GAMMA)) + z1 / (1.0 - GAMMA))
+        est = solve_banded(system.bands, newton.m, est, check_finite=False)
+        err = np.max(np.abs(est) / (atol + rtol * np.maximum(np.abs(y), np.abs(y1))))
+        if not err <= 1.0:
+            stats["rejected_error"] += 1
+            h *= max(0.2, 0.9 * err ** (-1.0 / 3.0)) if np.isfinite(err) else 0.2
+            continue
+        if not system.check(y1):
+            stats["rejected_check"] += 1
+            h *= 0.5
+            continue
+        # outputs inside (t, t + h]
+        pending = []
+        j = k
+        while j < out_t.size and out_t[j] <= t + h:
+            pending.append(_hermite(y, z0, y1, z1, h, (out_t[j] - t) / h))
+            j += 1
+        bad = next((i for i, yo in enumerate(pending) if not system.check(yo)), None)
+        if bad is not None:
+            stats["rejected_check"] += 1
+            h = out_t[k + bad] - t
+            continue
+        states.extend(pending)
+        k = j
+        t += h
+        y = y1
+        stats["steps"] += 1
+        z0 = system.rhs(y)
+        stats["rhs_evaluations"] += 1
+        jac = None
+        if steady_rate is not None and steady_time is None and np.max(np.abs(z0)) < steady_rate:
+            steady_time = t
+            stop = np.searchsorted(out_t, t, side="left")
+            if stop < out_t.size:
+                out_t = out_t[: stop + 1]
+        h *= min(5.0, 0.9 * err ** (-1.0 / 3.0)) if err > 0 else 5.0
+    return Trajectory(out_t[: len(states)], np.array(states), steady_time, stats)
+
+
+def _hermite(y0, z0, y1, z1, h, s):
+    """Cubic Hermite interpolant at fraction s of the step."""
+    h00 = (1 + 2 * s) * (1 - s) ** 2
+    h10 = s * (1 - s) ** 2
+    h01 = s * s * (3 - 2 * s)
+    h11 = s * s * (s - 1)
+    return h00 * y0 + h01 * y1 + h * (h10 * z0 + h11 * z1)
