@@ -1,0 +1,146 @@
+"""Helpers shared by calibration, comparison and figures: the bulk window and grid matching.
+
+DEM fields and continuum predictions share the variable names of the design contract
+(``f_L(time, y)``, ``y_com_L(time)``, ``y_com_S(time)``) but not their grids: DEM bins and model
+cells differ, and so may the output times. Everything here works on those names only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import xarray as xr
+import yaml
+
+__all__ = ["Window", "scene_of", "surface_height", "bulk_mask", "on_grid", "REQUIRED"]
+
+# Variables every fields/prediction file must hold for the analysis stage.
+REQUIRED = ("f_L", "y_com_L", "y_com_S")
+
+# Names under which a reduced DEM file may store the free-surface height over time.
+_SURFACE_NAMES = ("free_surface", "surface_height", "height")
+
+
+@dataclass(frozen=True)
+class Window:
+    """The part of the data that the model is asked to match.
+
+    Parameters
+    ----------
+    exclude_base : float
+        Bins whose centre lies less than this distance (d) above the base are left out, because
+        the solids fraction drops near the rough base.
+    exclude_surface : float
+        Bins whose centre lies less than this distance (d) below the free surface are left out.
+    t_min, t_max : float or None
+        Time range (sqrt(d/g)); ``None`` means the first or last output time.
+    """
+
+    exclude_base: float = 2.0
+    exclude_surface: float = 3.0
+    t_min: float | None = None
+    t_max: float | None = None
+
+    def __post_init__(self):
+        for key in ("exclude_base", "exclude_surface"):
+            value = getattr(self, key)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"window '{key}' = {value}: must be a finite number >= 0 (in d)")
+        if self.t_min is not None and self.t_max is not None and self.t_max <= self.t_min:
+            raise ValueError(f"window 't_max' = {self.t_max}: must be > t_min = {self.t_min}")
+
+    def to_dict(self) -> dict:
+        """Return the window as a plain mapping (for YAML/JSON output)."""
+        return asdict(self)
+
+    def times(self, ds: xr.Dataset) -> np.ndarray:
+        """Boolean mask over ``ds.time`` selecting the time range."""
+        t = ds["time"].values
+        lo = -np.inf if self.t_min is None else self.t_min
+        hi = np.inf if self.t_max is None else self.t_max
+        mask = (t >= lo) & (t <= hi)
+        if not mask.any():
+            raise ValueError(
+                f"window t_min = {self.t_min}, t_max = {self.t_max} selects no output time "
+                f"(the data cover {t[0]:g} to {t[-1]:g} sqrt(d/g))"
+            )
+        return mask
+
+
+def check_fields(ds: xr.Dataset, what: str) -> None:
+    """Raise ``ValueError`` if ``ds`` lacks a contract variable; ``what`` names the file."""
+    missing = [name for name in (*REQUIRED, "time", "y") if name not in ds.variables]
+    if missing:
+        raise ValueError(f"{what}: missing variable(s) {missing} (need f_L(time, y), y_com_L, y_com_S)")
+
+
+def scene_of(ds: xr.Dataset) -> dict:
+    """Return the scene stored in the global attribute ``scene`` (YAML text), or ``{}``."""
+    text = ds.attrs.get("scene")
+    return yaml.safe_load(text) if text else {}
+
+
+def surface_height(ds: xr.Dataset) -> float:
+    """Height of the free surface above the base (d).
+
+    The median of a stored free-surface time series if the file has one, else the scene's
+    ``flow.height``.
+    """
+    for name in _SURFACE_NAMES:
+        if name in ds.data_vars and ds[name].dims == ("time",):
+            return float(np.median(ds[name].values))
+    height = scene_of(ds).get("flow", {}).get("height")
+    if height is None:
+        raise ValueError("cannot tell the free-surface height: no free_surface variable and no flow.height in the scene attribute")
+    return float(height)
+
+
+def bulk_mask(ds: xr.Dataset, window: Window) -> np.ndarray:
+    """Boolean mask over ``ds.y``: bins inside the bulk of the layer."""
+    y = ds["y"].values
+    top = surface_height(ds) - window.exclude_surface
+    mask = (y >= window.exclude_base) & (y <= top)
+    if not mask.any():
+        raise ValueError(
+            f"the bulk window y in [{window.exclude_base:g}, {top:g}] d contains no bin "
+            f"(bins from {y[0]:g} to {y[-1]:g} d): reduce exclude_base/exclude_surface"
+        )
+    return mask
+
+
+def on_grid(model: xr.Dataset, time: np.ndarray, y: np.ndarray | None = None) -> xr.Dataset:
+    """Interpolate a prediction linearly onto other output times (and heights).
+
+    Parameters
+    ----------
+    model : xarray.Dataset
+        Prediction (or fields) with the contract variables.
+    time : array
+        Target times; they must lie within ``model.time``.
+    y : array, optional
+        Target heights for ``f_L``; they must lie within the model's cell centres.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``f_L``, ``y_com_L``, ``y_com_S`` on the target grid.
+    """
+    t = model["time"].values
+    outside = (time < t[0] - 1e-9 * max(1.0, abs(t[0]))) | (time > t[-1] * (1 + 1e-9))
+    if outside.any():
+        raise ValueError(
+            f"the prediction covers t = {t[0]:g} to {t[-1]:g} sqrt(d/g) but the data need "
+            f"t = {time.min():g} to {time.max():g}: extend continuum.t_end"
+        )
+    time = np.clip(time, t[0], t[-1])
+    coords = {"time": time}
+    if y is not None:
+        ym = model["y"].values
+        if y.min() < ym[0] or y.max() > ym[-1]:
+            raise ValueError(
+                f"the prediction's cells span y = {ym[0]:g} to {ym[-1]:g} d but the data need "
+                f"y = {y.min():g} to {y.max():g} d: narrow the bulk window"
+            )
+        coords["y"] = y
+    return model[list(REQUIRED)].interp(coords, method="linear", assume_sorted=True)

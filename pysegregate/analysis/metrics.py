@@ -1,0 +1,127 @@
+"""Metrics of a continuum prediction against reduced DEM fields.
+
+The prediction is interpolated (linearly, in time and height) onto the DEM output times and bins;
+only the bulk bins of the :class:`~pysegregate.analysis.fields.Window` enter the profile metric.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from pysegregate.analysis.fields import Window, bulk_mask, check_fields, on_grid, scene_of
+
+__all__ = ["compare", "time_to_fraction", "steady_value"]
+
+
+def steady_value(time: np.ndarray, series: np.ndarray, fraction: float = 0.1) -> float:
+    """Mean of ``series`` over the last ``fraction`` of the time range (at least one sample)."""
+    if not 0 < fraction <= 1:
+        raise ValueError(f"steady_fraction = {fraction}: must be in (0, 1]")
+    start = time[-1] - fraction * (time[-1] - time[0])
+    return float(np.mean(series[time >= start]))
+
+
+def time_to_fraction(time: np.ndarray, series: np.ndarray, final: float, level: float = 0.9) -> float | None:
+    """First time at which ``series`` has covered ``level`` of its change from ``series[0]`` to ``final``.
+
+    Linear interpolation between the two samples that bracket the crossing. Returns ``None`` when
+    the series does not change (``final == series[0]``) or never reaches the level.
+    """
+    change = final - series[0]
+    if abs(change) <= 1e-12 * max(1.0, abs(final)):
+        return None
+    progress = (series - series[0]) / change
+    reached = np.flatnonzero(progress >= level)
+    if reached.size == 0:
+        return None
+    i = reached[0]
+    if i == 0:
+        return float(time[0])
+    w = (level - progress[i - 1]) / (progress[i] - progress[i - 1])
+    return float(time[i - 1] + w * (time[i] - time[i - 1]))
+
+
+def _rms(x: np.ndarray, axis=None) -> np.ndarray:
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+def _scene_summary(ds: xr.Dataset) -> dict:
+    scene = scene_of(ds)
+    mixture = scene.get("mixture", {})
+    return {
+        "name": scene.get("name"),
+        "size_ratio": mixture.get("size_ratio"),
+        "f_large": mixture.get("f_large"),
+        "initial": mixture.get("initial") if isinstance(mixture.get("initial"), str) else "profile",
+        "angle_deg": scene.get("flow", {}).get("angle_deg"),
+        "momentum": scene.get("momentum", {}).get("model"),
+    }
+
+
+def compare(
+    dem: xr.Dataset,
+    model: xr.Dataset,
+    window: Window = Window(),
+    steady_fraction: float = 0.1,
+    level: float = 0.9,
+) -> dict:
+    """Compare a prediction with DEM fields.
+
+    Parameters
+    ----------
+    dem : xarray.Dataset
+        Reduced DEM fields (contract names).
+    model : xarray.Dataset
+        Continuum prediction covering the DEM times.
+    window : Window
+        Bulk bins and time range used.
+    steady_fraction : float
+        The steady value of a series is its mean over this last fraction of the time range.
+    level : float
+        Fraction of the final segregation that defines the segregation time (0.9: t90).
+
+    Returns
+    -------
+    dict
+        JSON-ready metrics: ``rms_y_com_L``, ``rms_y_com_S`` (d, over time), ``rms_f_L_bulk``
+        (per DEM output time, and ``rms_f_L_bulk_overall``), ``steady_y_com_L``/``_S`` (DEM,
+        model, model - DEM), ``t90`` (DEM, model, model/DEM) of the segregation
+        y_com_L - y_com_S, plus the window and the scenes compared.
+    """
+    check_fields(dem, "DEM fields")
+    check_fields(model, "prediction")
+    tmask = window.times(dem)
+    ymask = bulk_mask(dem, window)
+    d = dem.isel(time=np.flatnonzero(tmask))
+    time = d["time"].values
+    m = on_grid(model, time, d["y"].values[ymask])
+
+    df = m["f_L"].values - d["f_L"].values[:, ymask]
+    out = {
+        "scene": _scene_summary(dem),
+        "model": _scene_summary(model),
+        "window": window.to_dict(),
+        "bulk_y": [float(v) for v in d["y"].values[ymask][[0, -1]]],
+        "rms_y_com_L": float(_rms(m["y_com_L"].values - d["y_com_L"].values)),
+        "rms_y_com_S": float(_rms(m["y_com_S"].values - d["y_com_S"].values)),
+        "rms_f_L_bulk": {"time": time.tolist(), "value": _rms(df, axis=1).tolist()},
+        "rms_f_L_bulk_overall": float(_rms(df)),
+    }
+
+    # Steady values and segregation times: each series on its own output times.
+    native = model.isel(time=np.flatnonzero(
+        (model["time"].values >= time[0]) & (model["time"].values <= time[-1])
+    ))
+    series = {"dem": d, "model": native}
+    for species in ("L", "S"):
+        name = f"y_com_{species}"
+        values = {k: steady_value(s["time"].values, s[name].values, steady_fraction) for k, s in series.items()}
+        out[f"steady_{name}"] = {**values, "difference": values["model"] - values["dem"]}
+    t90 = {}
+    for key, s in series.items():
+        seg = s["y_com_L"].values - s["y_com_S"].values
+        t90[key] = time_to_fraction(s["time"].values, seg, steady_value(s["time"].values, seg, steady_fraction), level)
+    t90["ratio"] = t90["model"] / t90["dem"] if t90["dem"] and t90["model"] is not None else None
+    out["t90"] = {"level": level, **t90}
+    return out

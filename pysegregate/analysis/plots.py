@@ -1,0 +1,184 @@
+"""Paper-style figures: DEM as symbols, models as lines (matplotlib, no pyplot state).
+
+* :func:`profile_figure`: f_L(y) at several times, DEM symbols and model lines of the same
+  colour (the paper's Fig. 1a);
+* :func:`com_figure`: y_com of the large (blue) and small (green) species against time, DEM
+  symbols and model lines, one line style per model (Fig. 1b), so that several models overlay;
+* :func:`summary_figure`: one metric per size ratio and initial configuration over many scenes.
+
+:func:`save_figure` writes PNG and PDF atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from pysegregate.analysis.fields import on_grid
+from pysegregate.io import atomic_path
+
+__all__ = ["profile_figure", "com_figure", "summary_figure", "save_figure", "metric_value"]
+
+LARGE, SMALL = "tab:blue", "tab:green"
+LINESTYLES = ("-", "--", ":", "-.")
+MARKERS = {"lnb": "o", "snb": "s", "mixed": "^"}
+Y_LABEL = r"$y/d$"
+T_LABEL = r"$t/\sqrt{d/g}$"
+
+
+def _models(models: xr.Dataset | Mapping[str, xr.Dataset] | None) -> dict[str, xr.Dataset]:
+    if models is None:
+        return {}
+    if isinstance(models, xr.Dataset):
+        return {"model": models}
+    return dict(models)
+
+
+def _pick_times(dem: xr.Dataset, times: Sequence[float] | None, n_times: int) -> np.ndarray:
+    t = dem["time"].values
+    wanted = np.linspace(t[0], t[-1], n_times) if times is None else np.asarray(times, float)
+    return t[np.unique([np.argmin(np.abs(t - w)) for w in wanted])]
+
+
+def profile_figure(
+    dem: xr.Dataset,
+    models: xr.Dataset | Mapping[str, xr.Dataset] | None = None,
+    times: Sequence[float] | None = None,
+    n_times: int = 5,
+) -> Figure:
+    """Large-species fraction profiles f_L(y) at several times.
+
+    Parameters
+    ----------
+    dem : xarray.Dataset
+        DEM fields (symbols).
+    models : Dataset or mapping label -> Dataset, optional
+        Predictions (lines, one line style per model), interpolated to the DEM times shown.
+    times : sequence of float, optional
+        Times to show (the nearest DEM output times are used); default ``n_times`` evenly spaced.
+    n_times : int
+        Number of times when ``times`` is not given.
+    """
+    models = _models(models)
+    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    shown = _pick_times(dem, times, n_times)
+    colours = [f"C{i % 10}" for i in range(shown.size)]
+    for t, colour in zip(shown, colours):
+        ax.plot(dem["f_L"].sel(time=t).values, dem["y"].values, ls="none", marker="o", mfc="none",
+                color=colour, label=f"t = {t:.4g}")
+        for style, (label, model) in zip(LINESTYLES, models.items()):
+            m = on_grid(model, np.array([t]))
+            ax.plot(m["f_L"].values[0], model["y"].values, ls=style, color=colour)
+    ax.set_xlabel(r"$f_L$")
+    ax.set_ylabel(Y_LABEL)
+    ax.set_xlim(-0.02, 1.02)
+    handles = [Line2D([], [], color=c, marker="o", mfc="none", ls="none", label=f"{T_LABEL} = {t:.4g}")
+               for t, c in zip(shown, colours)]
+    handles.append(Line2D([], [], color="k", marker="o", mfc="none", ls="none", label="DEM"))
+    handles += [Line2D([], [], color="k", ls=s, label=label) for s, label in zip(LINESTYLES, models)]
+    ax.legend(handles=handles, fontsize="small", frameon=False, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    return fig
+
+
+def com_figure(dem: xr.Dataset | None, models: xr.Dataset | Mapping[str, xr.Dataset] | None = None) -> Figure:
+    """Centres of mass of the large (blue) and small (green) species against time.
+
+    Parameters
+    ----------
+    dem : xarray.Dataset or None
+        DEM fields (symbols).
+    models : Dataset or mapping label -> Dataset, optional
+        Predictions (lines, one line style per model: e.g. quasi-steady and transient).
+    """
+    models = _models(models)
+    fig = Figure(figsize=(6.5, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    if dem is not None:
+        every = max(1, dem["time"].size // 40)
+        d = dem.isel(time=slice(None, None, every))
+        ax.plot(d["time"].values, d["y_com_L"].values, ls="none", marker="o", mfc="none", color=LARGE, label="large, DEM")
+        ax.plot(d["time"].values, d["y_com_S"].values, ls="none", marker="s", mfc="none", color=SMALL, label="small, DEM")
+    for style, (label, model) in zip(LINESTYLES, models.items()):
+        ax.plot(model["time"].values, model["y_com_L"].values, ls=style, color=LARGE, label=f"large, {label}")
+        ax.plot(model["time"].values, model["y_com_S"].values, ls=style, color=SMALL, label=f"small, {label}")
+    ax.set_xlabel(T_LABEL)
+    ax.set_ylabel(r"$y_{\mathrm{com}}/d$")
+    ax.legend(fontsize="small", frameon=False, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    return fig
+
+
+def metric_value(metrics: Mapping, key: str) -> float | None:
+    """Look up a dotted key (``"t90.ratio"``, ``"steady_y_com_L.difference"``) in a metrics mapping."""
+    value = metrics
+    for part in key.split("."):
+        if not isinstance(value, Mapping) or part not in value:
+            raise ValueError(f"metric {key!r} not found (top-level keys: {sorted(metrics)})")
+        value = value[part]
+    if value is not None and not isinstance(value, (int, float)):
+        raise ValueError(f"metric {key!r} is not a number (got {type(value).__name__})")
+    return value
+
+
+_METRIC_LABELS = {
+    "rms_y_com_L": r"RMS $\Delta y_{\mathrm{com},L}/d$",
+    "rms_y_com_S": r"RMS $\Delta y_{\mathrm{com},S}/d$",
+    "rms_f_L_bulk_overall": r"RMS $\Delta f_L$ (bulk)",
+    "steady_y_com_L.difference": r"$\Delta y_{\mathrm{com},L}/d$ at steady state",
+    "t90.ratio": r"$t_{90}$ model / DEM",
+}
+
+
+def summary_figure(metrics: Sequence[Mapping], metric: str = "rms_y_com_L") -> Figure:
+    """One metric per size ratio, one series per initial configuration (and model).
+
+    Parameters
+    ----------
+    metrics : sequence of mapping
+        Outputs of :func:`~pysegregate.analysis.compare.compare`, one per scene.
+    metric : str
+        Dotted key of the metric to show.
+    """
+    series: dict[tuple, list[tuple[float, float]]] = {}
+    for m in metrics:
+        value = metric_value(m, metric)
+        if value is None:
+            continue
+        scene = m["scene"]
+        key = (scene.get("initial") or "?", scene.get("f_large"), m.get("model", {}).get("momentum") or "model")
+        series.setdefault(key, []).append((scene["size_ratio"], value))
+    if not series:
+        raise ValueError(f"no scene has a value of {metric!r}")
+    fig = Figure(figsize=(5.5, 3.5), layout="constrained")
+    ax = fig.add_subplot()
+    configurations = sorted({k[:2] for k in series}, key=str)
+    models = sorted({k[2] for k in series})
+    several_f = len({k[1] for k in series}) > 1
+    for (initial, f_large, model), points in sorted(series.items(), key=str):
+        r, v = np.array(sorted(points)).T
+        label = initial + (f", f_L = {f_large:g}" if several_f else "") + (f", {model}" if len(models) > 1 else "")
+        ax.plot(r, v, marker=MARKERS.get(initial, "D"), ls=LINESTYLES[models.index(model) % len(LINESTYLES)],
+                color=f"C{configurations.index((initial, f_large)) % 10}", label=label)
+    ax.set_xlabel(r"size ratio $r = d_L/d$")
+    ax.set_ylabel(_METRIC_LABELS.get(metric, metric))
+    ax.legend(fontsize="small", frameon=False, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    return fig
+
+
+def save_figure(fig: Figure, stem: str | Path, formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
+    """Write ``fig`` to ``stem.png`` and ``stem.pdf`` (atomically); return the paths."""
+    stem = Path(stem)
+    if stem.suffix.lower() in (".png", ".pdf"):
+        stem = stem.with_suffix("")
+    paths = []
+    for fmt in formats:
+        path = stem.with_name(f"{stem.name}.{fmt}")
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=200)
+        paths.append(path)
+    return paths

@@ -1,0 +1,101 @@
+"""Figures from test data carry the expected artists: DEM symbols, model lines, labels, colours."""
+
+import json
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
+
+from _analysis_data import fields
+from pysegregate.analysis import com_figure, profile_figure, save_figure, summary_figure
+from pysegregate.cli import main
+from pysegregate.io import write_netcdf
+
+T = np.linspace(0.0, 1000.0, 51)
+
+
+def logistic_fields(y, t, rate, initial="lnb", size_ratio=1.5):
+    """f_L relaxing from a step (large below) to a logistic profile (large on top)."""
+    w = 1 - np.exp(-t[:, None] / rate)
+    step = (y[None, :] < 15).astype(float)
+    final = 1 / (1 + np.exp(-(y[None, :] - 15) / 3))
+    f = (1 - w) * step + w * final
+    ycl = (f * y).sum(1) / f.sum(1)
+    ycs = ((1 - f) * y).sum(1) / (1 - f).sum(1)
+    scene = {"mixture": {"size_ratio": size_ratio, "f_large": 0.5, "initial": initial},
+             "flow": {"angle_deg": 25.0, "height": 30.0}}
+    return fields(t, y, f, ycl, ycs, scene=scene)
+
+
+@pytest.fixture
+def data():
+    dem = logistic_fields(np.arange(0.5, 30, 1.0), T, 300.0)
+    models = {"quasi-steady": logistic_fields(np.linspace(0.1, 29.9, 150), T, 400.0),
+              "transient": logistic_fields(np.linspace(0.1, 29.9, 150), T, 250.0)}
+    return dem, models
+
+
+def _markers(ax):
+    return [l for l in ax.lines if l.get_linestyle() == "None" and l.get_marker() not in (None, "None", "")]
+
+
+def _curves(ax):
+    return [l for l in ax.lines if l.get_linestyle() != "None"]
+
+
+def test_profile_figure_pairs_dem_symbols_and_model_lines_by_colour(data):
+    dem, models = data
+    fig = profile_figure(dem, models, times=[0, 250, 1000])
+    ax = fig.axes[0]
+    markers, curves = _markers(ax), _curves(ax)
+    assert len(markers) == 3 and len(curves) == 3 * 2
+    assert {to_rgba(l.get_color()) for l in markers} == {to_rgba(l.get_color()) for l in curves}
+    assert {l.get_linestyle() for l in curves} == {"-", "--"}
+    assert "f_L" in ax.get_xlabel() and "y/d" in ax.get_ylabel()
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "DEM" in texts and "quasi-steady" in texts and "transient" in texts
+    # the DEM symbols at t = 0 are the step
+    first = markers[0]
+    assert np.array_equal(first.get_xdata(), dem["f_L"].isel(time=0).values)
+
+
+def test_com_figure_blue_large_green_small_with_several_models(data):
+    dem, models = data
+    ax = com_figure(dem, models).axes[0]
+    markers, curves = _markers(ax), _curves(ax)
+    assert [to_rgba(l.get_color()) for l in markers] == [to_rgba("tab:blue"), to_rgba("tab:green")]
+    assert len(curves) == 4
+    assert sorted(to_rgba(l.get_color()) for l in curves) == sorted([to_rgba("tab:blue")] * 2 + [to_rgba("tab:green")] * 2)
+    assert {l.get_linestyle() for l in curves} == {"-", "--"}
+    assert r"\sqrt{d/g}" in ax.get_xlabel() and "/d" in ax.get_ylabel()
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "large, DEM" in labels and "small, transient" in labels
+
+
+def test_summary_figure_one_series_per_configuration():
+    metrics = [
+        {"scene": {"size_ratio": r, "initial": init}, "model": {"momentum": "quasi_steady"}, "rms_y_com_L": r * k}
+        for r in (1.25, 1.5, 2.0) for k, init in enumerate(("lnb", "snb", "mixed"), start=1)
+    ]
+    ax = summary_figure(metrics).axes[0]
+    assert len(ax.lines) == 3
+    snb = [l for l in ax.lines if l.get_label() == "snb"][0]
+    assert np.allclose(snb.get_xdata(), [1.25, 1.5, 2.0]) and np.allclose(snb.get_ydata(), [2.5, 3.0, 4.0])
+    assert "size ratio" in ax.get_xlabel()
+    with pytest.raises(ValueError, match="not found"):
+        summary_figure(metrics, "t90.ratio")
+
+
+def test_save_and_cli_write_png_and_pdf(tmp_path, data):
+    dem, models = data
+    paths = save_figure(profile_figure(dem, models), tmp_path / "profiles")
+    assert [p.read_bytes()[:4] for p in paths] == [b"\x89PNG", b"%PDF"]
+    write_netcdf(dem, tmp_path / "fields.nc")
+    write_netcdf(models["transient"], tmp_path / "pred.nc")
+    assert main(["plot", "com", str(tmp_path / "fields.nc"), str(tmp_path / "pred.nc"),
+                 "--label", "transient", "-o", str(tmp_path / "com")]) == 0
+    assert (tmp_path / "com.png").stat().st_size > 10_000 and (tmp_path / "com.pdf").is_file()
+    (tmp_path / "m.json").write_text(json.dumps({"scene": {"size_ratio": 1.5, "initial": "lnb"}, "rms_y_com_L": 0.3}))
+    assert main(["plot", "summary", str(tmp_path / "m.json"), "-o", str(tmp_path / "summary")]) == 0
+    assert main(["plot", "com", str(tmp_path / "fields.nc"), str(tmp_path / "pred.nc"),
+                 "--label", "a", "b", "-o", str(tmp_path / "x")]) == 1
