@@ -1,0 +1,107 @@
+"""MDAnalysis analysis of a chute dump: per-frame bin sums and species centres of mass.
+
+:class:`ChuteProfiles` follows MDAnalysis' AnalysisBase pattern: ``_prepare`` allocates one row
+per analysed frame, ``_single_frame`` fills it from the current frame only, ``_conclude`` gathers
+the rows into an :class:`xarray.Dataset`. Memory is flat in the number of frames beyond these
+output rows, and frames can be split across workers (``run(backend="multiprocessing")``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from MDAnalysis.analysis.base import AnalysisBase
+from MDAnalysis.analysis.results import ResultsGroup
+
+from pysegregate.reduce.binning import STRESS_COLUMNS, STRESS_SUMS, SUMS, bin_frame
+
+__all__ = ["ChuteProfiles"]
+
+
+class ChuteProfiles(AnalysisBase):
+    """Extensive per-bin sums and species centres of mass, frame by frame.
+
+    Parameters
+    ----------
+    reader : MDAnalysis.coordinates.LAMMPS.DumpReader
+        Opened with ``additional_columns`` holding ``z``, ``radius`` and, if ``stress``, the
+        columns of :data:`~pysegregate.reduce.binning.STRESS_COLUMNS`.
+    edges : array_like
+        Bin edges in the LAMMPS z coordinate (fixed for the whole run).
+    large : array_like of bool
+        Species of each atom in reader order (atom id order).
+    base_top : float
+        LAMMPS z of the base top; heights are reported from it.
+    tilt_step : int
+        Step of the tilt; ``time = (step - tilt_step) * dt``.
+    dt : float
+        LAMMPS timestep in sqrt(d/g).
+    stress : bool
+        Bin the stress columns.
+    remove_streaming : bool
+        See :func:`~pysegregate.reduce.binning.bin_frame`.
+
+    Attributes
+    ----------
+    results.sums : numpy.ndarray, shape (n_frames, n_sums, n_bins + 2)
+        Per-frame sums (rows as :data:`SUMS` then :data:`STRESS_SUMS`; bins extended by the
+        parts below and above the bin range).
+    results.com : numpy.ndarray, shape (n_frames, 2)
+        Mean centre height of the small and the large grains above ``base_top``.
+    results.step, results.area : numpy.ndarray, shape (n_frames,)
+        LAMMPS step and box cross-section Lx * Ly of each frame.
+    results.dataset : xarray.Dataset
+        The above on a ``time`` axis (after :meth:`run`).
+    """
+
+    _analysis_algorithm_is_parallelizable = True
+
+    @classmethod
+    def get_supported_backends(cls):
+        return ("serial", "multiprocessing", "dask")
+
+    def __init__(self, reader, edges, large, base_top, tilt_step, dt, stress=False, remove_streaming=True, **kwargs):
+        super().__init__(reader, **kwargs)
+        self._edges = np.asarray(edges, dtype=float)
+        self._large = np.asarray(large, dtype=bool)
+        self._base_top = float(base_top)
+        self._tilt_step = int(tilt_step)
+        self._dt = float(dt)
+        self._stress = bool(stress)
+        self._remove_streaming = bool(remove_streaming)
+        self._names = SUMS + (STRESS_SUMS if self._stress else ())
+
+    def _prepare(self):
+        n = self.n_frames
+        self.results.sums = np.zeros((n, len(self._names), self._edges.size + 1))
+        self.results.com = np.zeros((n, 2))
+        self.results.step = np.zeros(n, dtype=np.int64)
+        self.results.area = np.zeros(n)
+
+    def _single_frame(self):
+        ts = self._ts
+        i = self._frame_index
+        z, radius = ts.data["z"], ts.data["radius"]
+        stress = {key: ts.data[col] for key, col in STRESS_COLUMNS.items()} if self._stress else None
+        self.results.sums[i] = bin_frame(
+            z, radius, self._large, ts.velocities[:, 0].astype(float), ts.velocities[:, 2].astype(float),
+            self._edges, stress=stress, remove_streaming=self._remove_streaming,
+        )
+        for j, members in enumerate((~self._large, self._large)):
+            count = np.count_nonzero(members)
+            self.results.com[i, j] = np.sum(z[members]) / count - self._base_top if count else np.nan
+        self.results.step[i] = ts.data["step"]
+        self.results.area[i] = ts.dimensions[0] * ts.dimensions[1]
+
+    def _get_aggregator(self):
+        stack = ResultsGroup.ndarray_vstack
+        return ResultsGroup(lookup={"sums": stack, "com": stack, "step": ResultsGroup.ndarray_hstack,
+                                    "area": ResultsGroup.ndarray_hstack})
+
+    def _conclude(self):
+        r = self.results
+        time = (r.step - self._tilt_step) * self._dt
+        data = {name: (("time", "bin"), r.sums[:, k]) for k, name in enumerate(self._names)}
+        data.update(y_com_S=("time", r.com[:, 0]), y_com_L=("time", r.com[:, 1]), area=("time", r.area),
+                    step=("time", r.step))
+        r.dataset = xr.Dataset(data, coords={"time": time})

@@ -1,0 +1,206 @@
+"""Reduce a DEM output directory (or several seeds of it) to depth profiles over time.
+
+Reads the DEM stage's ``metadata.json`` and its dump files (design.md, "DEM output directory"),
+runs :class:`~pysegregate.reduce.analysis.ChuteProfiles` on each dump, averages over the time
+window and over seeds, and returns one :class:`xarray.Dataset` with the names of the continuum
+prediction.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+import xarray as xr
+import yaml
+
+from pysegregate.reduce.analysis import ChuteProfiles
+from pysegregate.reduce.binning import GRAIN_DENSITY, STRESS_COLUMNS
+from pysegregate.reduce.dumpfile import ChuteDumpReader, DumpFileError, read_columns, read_types
+from pysegregate.reduce.fields import average_seeds, derive_fields, time_average
+from pysegregate.scene import SceneError, dump_scene, validate_scene
+
+__all__ = ["reduce_run", "read_metadata", "reduction_settings", "bin_edges"]
+
+log = logging.getLogger(__name__)
+
+METADATA = "metadata.json"
+_METADATA_KEYS = ("scene", "dump_files", "base_top", "tilt_step", "dt", "layer_height")
+#: Per-atom columns every dump needs, and where they come from.
+_BASE_COLUMNS = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz")
+_BASE_SOURCE = "the DEM stage's dump command (dump custom ... id type radius x y z vx vy vz); re-run `pysegregate dem`"
+_STRESS_SOURCE = "the scene setting dem.dump_stress: true (LAMMPS compute stress/atom)"
+
+
+def read_metadata(dem_dir: str | Path) -> dict:
+    """Read and check ``metadata.json`` of a DEM output directory.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the directory, its metadata or a listed dump file is missing.
+    ValueError
+        If the metadata is not JSON or lacks a key the reduction needs.
+    """
+    path = Path(dem_dir) / METADATA
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist: {dem_dir} is not a DEM output directory (run `pysegregate dem` first)")
+    try:
+        meta = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from None
+    missing = [key for key in _METADATA_KEYS if key not in meta]
+    if missing:
+        raise ValueError(f"{path} lacks the key(s) {missing} that the reduction needs")
+    if not meta["dump_files"]:
+        raise ValueError(f"{path}: 'dump_files' is empty (no frames after the tilt)")
+    for name in meta["dump_files"]:
+        if not (Path(dem_dir) / name).is_file():
+            raise FileNotFoundError(f"dump file {Path(dem_dir) / name} listed in {path} does not exist")
+    return meta
+
+
+def reduction_settings(scene: Mapping, overrides: Mapping | None = None) -> tuple[dict, dict]:
+    """Return the validated scene and its ``reduce`` section with ``overrides`` applied.
+
+    Raises
+    ------
+    SceneError
+        Naming the offending key and its allowed range.
+    """
+    scene = dict(scene)
+    scene["reduce"] = {**scene.get("reduce", {}), **(overrides or {})}
+    full = validate_scene(scene)
+    return full, full["reduce"]
+
+
+def bin_edges(settings: Mapping, layer_height: float) -> np.ndarray:
+    """Bin edges as heights above the base top: from ``y_min`` in steps of ``bin_width``.
+
+    The range ends at ``y_max`` (or ``layer_height + y_margin``), rounded up to whole bins.
+    """
+    width, y_min = settings["bin_width"], settings["y_min"]
+    y_max = settings["y_max"] if settings["y_max"] is not None else layer_height + settings["y_margin"]
+    n = math.ceil((y_max - y_min) / width - 1e-9)
+    if n < 2:
+        raise SceneError(f"'reduce.y_max' = {y_max}: must exceed y_min = {y_min} by at least two bins of width {width}")
+    return y_min + width * np.arange(n + 1)
+
+
+def _check_columns(path: Path, columns: list[str], stress: bool | str) -> bool:
+    """Check the dump's columns; return whether stress is reduced."""
+    for col in _BASE_COLUMNS:
+        if col not in columns:
+            raise ValueError(f"dump file {path} lacks the column '{col}' (has {columns}); it is written by {_BASE_SOURCE}")
+    has_stress = all(col in columns for col in STRESS_COLUMNS.values())
+    if stress is True and not has_stress:
+        col = next(c for c in STRESS_COLUMNS.values() if c not in columns)
+        raise ValueError(f"dump file {path} lacks the column '{col}' needed for reduce.stress = true; it is written with {_STRESS_SOURCE}")
+    return has_stress and stress is not False
+
+
+def _reduce_dump(path: Path, large: np.ndarray, edges: np.ndarray, meta: Mapping, settings: Mapping, stress: bool, n_workers: int, stop=None):
+    """Per-frame sums of one dump file (frames ``[0, stop)``)."""
+    extra = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if stress else [])
+    reader = ChuteDumpReader(str(path), additional_columns=extra, dt=float(meta["dt"]))
+    try:
+        if reader.n_atoms != large.size:
+            raise ValueError(f"dump file {path} has {reader.n_atoms} atoms, the first dump {large.size}; the atom count must not change")
+        analysis = ChuteProfiles(reader, meta["base_top"] + edges, large, meta["base_top"], meta["tilt_step"], meta["dt"],
+                                 stress=stress, remove_streaming=settings["remove_streaming_stress"])
+        backend = "multiprocessing" if n_workers > 1 else "serial"
+        analysis.run(stop=stop, backend=backend, n_workers=n_workers)
+    finally:
+        reader.close()
+    return analysis.results.dataset
+
+
+def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mapping, n_workers: int):
+    """Per-frame sums of all dumps of one run, the species counts and a note on dropped frames."""
+    paths = [dem_dir / name for name in meta["dump_files"]]
+    n_atoms, columns = read_columns(paths[0])
+    stress = _check_columns(paths[0], columns, settings["stress"])
+    types = read_types(paths[0], n_atoms, columns)
+    if not np.isin(types, (1, 2)).all():
+        raise ValueError(f"dump file {paths[0]} holds atom types {sorted(set(types.tolist()) - {1, 2})}: only flowing grains (types 1 small, 2 large) may be dumped")
+    parts, incomplete = [], ""
+    for k, path in enumerate(paths):
+        if k:
+            _check_columns(path, read_columns(path)[1], stress or False)
+        try:
+            parts.append(_reduce_dump(path, types == 2, edges, meta, settings, stress, n_workers))
+        except DumpFileError as exc:
+            read = sum(p.sizes["time"] for p in parts) + exc.frame
+            lost = [str(p) for p in paths[k + 1:]]
+            if not settings["keep_good_frames"]:
+                raise DumpFileError(exc.path, exc.frame, exc.last_good_step, exc.reason,
+                                    hint=f"{read} good frame(s) of this run come before it; set reduce.keep_good_frames "
+                                         f"(CLI --keep-good-frames) to reduce them, leaving out this file from frame {exc.frame} on"
+                                         + (f" and the later file(s) {lost}" if lost else "")) from None
+            if exc.frame:
+                parts.append(_reduce_dump(path, types == 2, edges, meta, settings, stress, n_workers, stop=exc.frame))
+            incomplete = f"{exc}; left out: {path.name} from frame {exc.frame} on" + (f" and {lost}" if lost else "")
+            log.warning("%s", incomplete)
+            break
+    if not parts:
+        raise DumpFileError(paths[0], 0, None, "no readable frame in the run")
+    sums = xr.concat(parts, dim="time")
+    keep = np.r_[True, np.diff(np.maximum.accumulate(sums.step.values)) > 0]  # a frame repeated at a file boundary
+    return sums.isel(time=keep), {"n_small": int(np.sum(types == 1)), "n_large": int(np.sum(types == 2))}, incomplete
+
+
+def reduce_run(dem_dirs: str | Path | Sequence[str | Path], settings: Mapping | None = None, n_workers: int = 1) -> xr.Dataset:
+    """Reduce one DEM run, or several seeds of one scene, to depth profiles over time.
+
+    Parameters
+    ----------
+    dem_dirs : path or sequence of paths
+        DEM output directories (``results/<scene-id>/dem/``); several are averaged as seeds.
+    settings : mapping, optional
+        Overrides of the scene's ``reduce`` section (keys of ``config/schema/reduce.schema.yaml``).
+    n_workers : int
+        Processes over which the frames of each dump are split.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``f_L``, ``phi``, ``u_x``, ``shear_rate`` (and stress fields when the dumps carry them) on
+        ``(time, y)``; ``y_com_L``, ``y_com_S``, ``free_surface`` on ``time``; with several seeds,
+        the seed means and ``<name>_sem`` standard errors. Attributes ``scene`` and ``reduction``
+        (YAML) record what was done.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError, SceneError
+        Missing or bad inputs, named with the file, frame, column or key.
+    """
+    dirs = [Path(dem_dirs)] if isinstance(dem_dirs, (str, Path)) else [Path(d) for d in dem_dirs]
+    if not dirs:
+        raise ValueError("reduce_run needs at least one DEM output directory")
+    metas = [read_metadata(d) for d in dirs]
+    scene, resolved = reduction_settings(metas[0]["scene"], settings)
+    edges = bin_edges(resolved, max(float(m["layer_height"]) for m in metas))
+    runs, notes = [], []
+    for d, meta in zip(dirs, metas):
+        sums, counts, incomplete = _frame_sums(d, meta, edges, resolved, n_workers)
+        ds = derive_fields(time_average(sums, resolved["time_window"]), edges, resolved["free_surface_fraction"])
+        ds.attrs.update(counts, mass_total=float(GRAIN_DENSITY * (sums.volume_S + sums.volume_L).isel(time=0).sum()))
+        runs.append(ds)
+        notes += [f"{d}: {incomplete}"] if incomplete else []
+    out = average_seeds(runs)
+    out.attrs.update(
+        scene=dump_scene(scene),
+        reduction=yaml.safe_dump({**resolved, "y_edges_first_last": [float(edges[0]), float(edges[-1])]}, sort_keys=False),
+        pressure_convention="pressure = wall-normal stress -sigma_zz (as the continuum model's P); mu, inertial_number and the "
+                            "model comparison use it; pressure_trace = -trace(sigma)/3 is used by mu_trace and inertial_number_trace",
+        dem_dirs="\n".join(str(d) for d in dirs),
+        n_seeds=len(dirs),
+        lammps_version=str(metas[0].get("lammps_version", "unknown")),
+    )
+    if notes:
+        out.attrs["incomplete"] = "\n".join(notes)
+    return out
