@@ -119,6 +119,56 @@ properties:
       quasi_steady:
         description: Steady, fully developed stresses at every instant (the paper's model).
         properties: {}
+      transient:
+        description: >
+          1-D transient momentum balance du/dt = g sin(theta) + (1/(phi rho)) d tau/dy with
+          tau = mu(I) P sign(gammadot), I on the local d_mix, hydrostatic P, coupled both ways with
+          the segregation equation (pysegregate.continuum.momentum). Needs a steady flowing angle
+          only for slip_velocity > 0; outside the flowing range it warns and reports whether the
+          layer stopped or accelerated.
+        properties: &transient_properties
+          initial_velocity:
+            description: >
+              Velocity at the tilt: rest, or a list of u values in sqrt(g d) at equally spaced
+              heights from the base to the surface (interpolated to the cells).
+            default: rest
+            oneOf:
+              - enum: [rest]
+              - type: array
+                minItems: 2
+                items: {type: number}
+          slip_velocity:
+            description: >
+              Steady basal slip velocity u_b in sqrt(g d) (for example measured in the DEM); 0 is no
+              slip. It enters as the Navier slip length u_b / gammadot_base of the steady flow, so the
+              base speeds up with the layer from rest.
+            type: number
+            minimum: 0
+            default: 0.0
+          shear_rate_floor:
+            description: >
+              Regularisation eps in sqrt(g/d): |gammadot| is replaced by sqrt(gammadot^2 + eps^2)
+              in I and in the sign of tau (a layer below the flowing range creeps at about eps).
+            type: number
+            exclusiveMinimum: 0
+            maximum: 0.01
+            default: 1.0e-4
+      auto:
+        description: >
+          Choose quasi_steady or transient from the ratio R = t_u / t_seg of the velocity relaxation
+          time to the segregation time, both estimated from the scene; quasi_steady is used when the
+          measured error bound of y_com_L (AUTO_SLOPE R, benchmarks/momentum_auto.py) is within tolerance.
+          The transient parameters apply if transient is chosen.
+        properties:
+          <<: *transient_properties
+          tolerance:
+            description: >
+              Accepted largest difference of y_com_L between the quasi-steady and the transient model,
+              as a fraction of the layer height H.
+            type: number
+            exclusiveMinimum: 0
+            maximum: 0.5
+            default: 0.01
   continuum:
     description: Numerical settings of the continuum solver.
     type: object

@@ -60,9 +60,13 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 from scipy.special import jv
 
+from pysegregate.continuum.closures import RHO, JopRheology
+
 __all__ = [
-    "RHO",
-    "MuI",
+    "dmu_dI",
+    "flow_regime",
+    "steady_inertial_number",
+    "FaceFlow",
     "LayerMomentum",
     "MomentumRun",
     "FlowRegimeWarning",
@@ -73,67 +77,99 @@ __all__ = [
     "bagnold_velocity",
 ]
 
-RHO = 6.0 / math.pi
-"""Grain density in units of m / d^3 (small-particle mass m = 1)."""
+def dmu_dI(rheology: JopRheology, inertial):
+    """Derivative d mu / d I of the Jop et al. law."""
+    return (rheology.mu_m - rheology.mu_s) * rheology.I0 / (inertial + rheology.I0) ** 2
+
+
+def flow_regime(rheology: JopRheology, angle: float) -> str:
+    """Steady-flow regime at chute angle ``angle`` (radians).
+
+    Returns
+    -------
+    str
+        ``"stopped"`` if tan(angle) <= mu_s (no steady flow; a layer at rest stays at rest),
+        ``"accelerating"`` if tan(angle) >= mu_m (friction cannot balance gravity), else
+        ``"flowing"``.
+    """
+    t = math.tan(angle)
+    if t <= rheology.mu_s:
+        return "stopped"
+    if t >= rheology.mu_m:
+        return "accelerating"
+    return "flowing"
+
+
+def steady_inertial_number(rheology: JopRheology, angle: float) -> float:
+    """I with mu(I) = tan(angle); :class:`~pysegregate.scene.SceneError` outside the flowing range."""
+    return rheology.inertial_number(math.tan(angle))
 
 
 @dataclass(frozen=True)
-class MuI:
-    """The Jop et al. (2006) friction law mu(I) = mu_s + (mu_m - mu_s) I / (I + I0).
+class FaceFlow:
+    """The regularised rheology at the stress-carrying faces of a :class:`LayerMomentum`.
 
-    Parameters
+    Attributes
     ----------
-    mu_s, mu_m : float
-        Static and limiting friction coefficients, 0 < mu_s < mu_m.
-    I0 : float
-        Inertial-number scale, > 0.
+    gammadot : ndarray
+        du/dy.
+    magnitude : ndarray
+        |gammadot|_eps = sqrt(gammadot^2 + eps^2).
+    mu, dmu : ndarray
+        mu and mu'(I) at I_eps = magnitude * rate_scale.
+    pressure : ndarray
+        P.
+    rate_scale : ndarray
+        d_mix sqrt(rho / P), so that I_eps = magnitude * rate_scale.
+    root_density_over_pressure : ndarray
+        sqrt(rho / P).
+    floor : float
+        eps.
     """
 
-    mu_s: float
-    mu_m: float
-    I0: float
+    gammadot: np.ndarray
+    magnitude: np.ndarray
+    mu: np.ndarray
+    dmu: np.ndarray
+    pressure: np.ndarray
+    rate_scale: np.ndarray
+    root_density_over_pressure: np.ndarray
+    floor: float
 
-    def __post_init__(self):
-        if not 0 < self.mu_s < self.mu_m:
-            raise ValueError(f"mu(I): need 0 < mu_s < mu_m, got mu_s={self.mu_s}, mu_m={self.mu_m}")
-        if not self.I0 > 0:
-            raise ValueError(f"mu(I): I0 must be > 0, got {self.I0}")
+    @property
+    def stress(self) -> np.ndarray:
+        """tau = mu(I_eps) P gammadot / |gammadot|_eps."""
+        return self.mu * self.pressure * self.gammadot / self.magnitude
 
-    def mu(self, inertial):
-        """Friction coefficient at inertial number ``inertial`` (>= 0)."""
-        return self.mu_s + (self.mu_m - self.mu_s) * inertial / (inertial + self.I0)
+    @property
+    def tangent(self) -> np.ndarray:
+        """d tau / d gammadot (> 0)."""
+        g, m = self.gammadot, self.magnitude
+        return self.pressure * (self.dmu * self.rate_scale * g**2 / m**2 + self.mu * self.floor**2 / m**3)
 
-    def dmu(self, inertial):
-        """Derivative d mu / d I."""
-        return (self.mu_m - self.mu_s) * self.I0 / (inertial + self.I0) ** 2
+    @property
+    def stress_per_diameter(self) -> np.ndarray:
+        """d tau / d d_mix at fixed gammadot."""
+        return self.pressure * self.dmu * self.gammadot * self.root_density_over_pressure
 
-    def regime(self, angle: float) -> str:
-        """Steady-flow regime at chute angle ``angle`` (radians).
+    @property
+    def friction_stress(self) -> np.ndarray:
+        """mu(I_eps) P: the stress magnitude that goes with the shear rate ``magnitude``.
 
-        Returns
-        -------
-        str
-            ``"stopped"`` if tan(angle) <= mu_s (no steady flow; a layer at rest stays at rest),
-            ``"accelerating"`` if tan(angle) >= mu_m (friction cannot balance gravity), else
-            ``"flowing"``.
+        The pair (magnitude, friction_stress) is what the segregation closures receive: both are
+        > 0, and their ratio is the regularised viscosity, finite even at rest.
         """
-        t = math.tan(angle)
-        if t <= self.mu_s:
-            return "stopped"
-        if t >= self.mu_m:
-            return "accelerating"
-        return "flowing"
+        return self.mu * self.pressure
 
-    def steady_inertial_number(self, angle: float) -> float:
-        """I such that mu(I) = tan(angle); ``ValueError`` outside the flowing range."""
-        if self.regime(angle) != "flowing":
-            lo, hi = (math.degrees(math.atan(m)) for m in (self.mu_s, self.mu_m))
-            raise ValueError(
-                f"chute angle {math.degrees(angle):.3g} deg is outside the steady flowing range "
-                f"{lo:.3g} < angle < {hi:.3g} deg of the mu(I) law (atan(mu_s), atan(mu_m))"
-            )
-        t = math.tan(angle)
-        return self.I0 * (t - self.mu_s) / (self.mu_m - t)
+    @property
+    def friction_stress_per_rate(self) -> np.ndarray:
+        """d (mu P) / d gammadot."""
+        return self.pressure * self.dmu * self.rate_scale * self.gammadot / self.magnitude
+
+    @property
+    def friction_stress_per_diameter(self) -> np.ndarray:
+        """d (mu P) / d d_mix."""
+        return self.pressure * self.dmu * self.magnitude * self.root_density_over_pressure
 
 
 @dataclass(frozen=True)
@@ -148,7 +184,7 @@ class LayerMomentum:
         Layer height H in d.
     phi : float
         Solids volume fraction.
-    rheology : MuI
+    rheology : JopRheology
         Friction law.
     cells : int
         Number of cells (faces at y = 0 and y = H).
@@ -161,7 +197,7 @@ class LayerMomentum:
     angle: float
     height: float
     phi: float
-    rheology: MuI
+    rheology: JopRheology
     cells: int
     floor: float = 1e-4
     slip_length: float = 0.0
@@ -196,9 +232,12 @@ class LayerMomentum:
         return self.phi * RHO * math.cos(self.angle) * (self.height - self.y_faces)
 
     @functools.cached_property
-    def _base_gap(self) -> float:
-        # distance over which u(cell 0) - u_wall is sheared, slip length included
-        return 0.5 * self.dy + self.slip_length
+    def face_spacing(self) -> np.ndarray:
+        """Length over which each face's shear rate is taken: gammadot_k = (u_k - u_{k-1}) / l_k.
+
+        u_{-1} = 0 is the wall; the base length is half a cell plus the slip length.
+        """
+        return np.concatenate(([0.5 * self.dy + self.slip_length], np.full(self.cells - 1, self.dy)))
 
     def face_diameter(self, d_mix) -> np.ndarray:
         """Mean diameter at :attr:`y_faces` from cell values (or a scalar)."""
@@ -207,23 +246,22 @@ class LayerMomentum:
 
     def shear_rate(self, u: np.ndarray) -> np.ndarray:
         """Shear rate du/dy at :attr:`y_faces` (base from the slip law)."""
-        return np.concatenate(([u[0] / self._base_gap], np.diff(u) / self.dy))
+        return np.diff(u, prepend=0.0) / self.face_spacing
 
-    def _stress_and_tangent(self, u, d_mix):
+    def faces(self, u: np.ndarray, d_mix=1.0) -> "FaceFlow":
+        """The regularised rheology at :attr:`y_faces` for velocities ``u`` and diameters ``d_mix``."""
         gd = self.shear_rate(u)
         mag = np.sqrt(gd**2 + self.floor**2)
-        scale = self.face_diameter(d_mix) / np.sqrt(self.pressure / RHO)
-        inertial = mag * scale
-        mu = self.rheology.mu(inertial)
-        tau = mu * self.pressure * gd / mag
-        tangent = self.pressure * (
-            self.rheology.dmu(inertial) * scale * gd**2 / mag**2 + mu * self.floor**2 / mag**3
+        root = np.sqrt(RHO / self.pressure)
+        inertial = mag * self.face_diameter(d_mix) * root
+        return FaceFlow(
+            gd, mag, self.rheology.mu(inertial), dmu_dI(self.rheology, inertial),
+            self.pressure, self.face_diameter(d_mix) * root, root, self.floor,
         )
-        return tau, tangent
 
     def stress(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
         """Shear stress tau at :attr:`y_faces`, m g / d^2."""
-        return self._stress_and_tangent(u, d_mix)[0]
+        return self.faces(u, d_mix).stress
 
     def acceleration(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
         """du/dt in every cell for velocities ``u`` and mean diameters ``d_mix`` (cells or scalar)."""
@@ -232,29 +270,24 @@ class LayerMomentum:
 
     def jacobian(self, u: np.ndarray, d_mix=1.0) -> sp.csc_matrix:
         """d acceleration / d u, a tridiagonal sparse matrix."""
-        tangent = self._stress_and_tangent(u, d_mix)[1]
-        k = tangent / (self.phi * RHO * self.dy)
-        g = k / self.dy  # d(tau_f)/d(u_f) / (phi rho dy) for interior faces
-        g[0] = k[0] / self._base_gap
-        upper = np.append(g[1:], 0.0)  # face i+1 of cell i
-        diag = -upper - g
-        return sp.diags([g[1:], diag, g[1:]], [-1, 0, 1], format="csc")
+        g = self.faces(u, d_mix).tangent / (self.phi * RHO * self.dy * self.face_spacing)
+        upper = np.append(g[1:], 0.0)  # face k + 1 of cell k
+        return sp.diags([g[1:], -upper - g, g[1:]], [-1, 0, 1], format="csc")
 
     def steady_velocity(self, d_mix=1.0) -> np.ndarray:
         """The discrete steady solution (exact Bagnold face shear rates, regularisation ignored)."""
-        inertial = self.rheology.steady_inertial_number(self.angle)
+        inertial = steady_inertial_number(self.rheology, self.angle)
         gd = inertial * np.sqrt(self.pressure / RHO) / self.face_diameter(d_mix)
-        steps = np.concatenate(([gd[0] * self._base_gap], gd[1:] * self.dy))
-        return np.cumsum(steps)
+        return np.cumsum(gd * self.face_spacing)
 
 
 class FlowRegimeWarning(UserWarning):
     """The chute angle lies outside the steady flowing range of the friction law."""
 
 
-def warn_if_not_flowing(rheology: MuI, angle: float) -> str:
+def warn_if_not_flowing(rheology: JopRheology, angle: float) -> str:
     """Warn (:class:`FlowRegimeWarning`) if no steady flow exists at ``angle``; return the regime."""
-    regime = rheology.regime(angle)
+    regime = flow_regime(rheology, angle)
     lo, hi = (math.degrees(math.atan(m)) for m in (rheology.mu_s, rheology.mu_m))
     if regime != "flowing":
         what = "stop (or never start)" if regime == "stopped" else "accelerate without bound"
@@ -360,21 +393,22 @@ def _first_zero_j_minus_third() -> float:
     return brentq(lambda x: jv(-1.0 / 3.0, x), 1.0, 2.5, xtol=1e-14)
 
 
-def relaxation_rate(angle: float, height: float, phi: float, rheology: MuI, d_mix: float = 1.0) -> float:
+def relaxation_rate(angle: float, height: float, phi: float, rheology: JopRheology, d_mix: float = 1.0
+) -> float:
     """Slowest decay rate lambda_1 of linear perturbations of the steady no-slip flow, sqrt(g/d).
 
     lambda_1 = A (3 j / 4)^2 H^(-3/2) with A = mu'(I) d_mix sqrt(phi cos(theta)) / phi and j the
     first zero of J_{-1/3} (derivation in the module docstring). The velocity relaxation time is
     1 / lambda_1.
     """
-    inertial = rheology.steady_inertial_number(angle)
-    a = rheology.dmu(inertial) * d_mix * math.sqrt(phi * math.cos(angle)) / phi
+    inertial = steady_inertial_number(rheology, angle)
+    a = dmu_dI(rheology, inertial) * d_mix * math.sqrt(phi * math.cos(angle)) / phi
     return a * (0.75 * _first_zero_j_minus_third()) ** 2 / height**1.5
 
 
-def bagnold_velocity(y, angle: float, height: float, phi: float, rheology: MuI, d: float = 1.0):
+def bagnold_velocity(y, angle: float, height: float, phi: float, rheology: JopRheology, d: float = 1.0):
     """Steady monodisperse no-slip profile (2/3)(I/d) sqrt(phi cos(theta)) [H^1.5 - (H - y)^1.5]."""
-    inertial = rheology.steady_inertial_number(angle)
+    inertial = steady_inertial_number(rheology, angle)
     y = np.asarray(y, dtype=float)
     return (2.0 / 3.0) * inertial / d * math.sqrt(phi * math.cos(angle)) * (
         height**1.5 - (height - y) ** 1.5

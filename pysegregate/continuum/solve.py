@@ -51,7 +51,7 @@ def reference_time(grid: Grid, system: SegregationSystem, f: np.ndarray) -> floa
     mean = 0.5 * (f[1:] + f[:-1])
     w = system.operator.segregation(mean, state)[0]
     d = system.operator.diffusion(mean, state)[0]
-    return 1.0 / max(w.max() / grid.height, d.max() / grid.height**2)
+    return 1.0 / max(np.max(w) / grid.height, np.max(d) / grid.height**2)
 
 
 def solve(scene: Mapping) -> xr.Dataset:
@@ -70,6 +70,10 @@ def solve(scene: Mapping) -> xr.Dataset:
         steady criterion was met).
     """
     scene = validate_scene(scene)
+    if scene["momentum"]["model"] != "quasi_steady":  # transient momentum balance (issue #7)
+        from pysegregate.continuum.coupled import solve_coupled
+
+        return solve_coupled(scene)
     settings = scene["continuum"]
     grid, system = build_system(scene)
     f0 = initial_profile(grid, scene["mixture"]["initial"], scene["mixture"]["f_large"])
