@@ -14,6 +14,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 from MDAnalysis.coordinates.LAMMPS import DumpReader
+from MDAnalysis.lib.util import store_init_arguments
 
 __all__ = ["DumpFileError", "ChuteDumpReader", "read_columns", "read_types", "write_dump"]
 
@@ -87,9 +88,39 @@ def read_types(path: str | Path, n_atoms: int, columns: list[str]) -> np.ndarray
 class ChuteDumpReader(DumpReader):
     """MDAnalysis LAMMPSDUMP reader whose parse errors name the file and the last good frame.
 
-    Takes the arguments of :class:`MDAnalysis.coordinates.LAMMPS.DumpReader`; a frame that cannot
-    be parsed (truncated file, damaged line, changed atom count) raises :class:`DumpFileError`.
+    A frame that cannot be parsed (damaged line, changed atom count, non-finite ``z`` or
+    ``radius``) raises :class:`DumpFileError`. DumpReader silently drops a last frame cut short
+    by a truncated file; this reader raises for it too, unless ``allow_truncated``.
+
+    Parameters
+    ----------
+    filename : str
+        Dump file.
+    allow_truncated : bool
+        Accept a file whose last frame is cut short (its complete frames are read).
+    **kwargs
+        Arguments of :class:`MDAnalysis.coordinates.LAMMPS.DumpReader`.
     """
+
+    @store_init_arguments
+    def __init__(self, filename, allow_truncated=False, **kwargs):
+        try:
+            super().__init__(filename, **kwargs)
+        except EOFError:
+            raise DumpFileError(filename, 0, None, "the file ends inside the first frame: truncated") from None
+        if not allow_truncated:
+            self._check_complete()
+
+    def _check_complete(self):
+        """Raise :class:`DumpFileError` if the file goes on after its last complete frame."""
+        n = self.n_frames
+        with open(self.filename) as fh:
+            fh.seek(self._offsets[-1])
+            for _ in range(self.n_atoms + 9):
+                fh.readline()
+            trailing = fh.read(4096)
+        if trailing.strip():
+            raise DumpFileError(self.filename, n, self._step_of(n - 1), "the file ends inside this frame: truncated")
 
     def _read_next_timestep(self):
         try:

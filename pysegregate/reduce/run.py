@@ -104,9 +104,9 @@ def _check_columns(path: Path, columns: list[str], stress: bool | str) -> bool:
 
 
 def _reduce_dump(path: Path, large: np.ndarray, edges: np.ndarray, meta: Mapping, settings: Mapping, stress: bool, n_workers: int, stop=None):
-    """Per-frame sums of one dump file (frames ``[0, stop)``)."""
+    """Per-frame sums of one dump file (frames ``[0, stop)``; with ``stop`` a truncated tail is accepted)."""
     extra = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if stress else [])
-    reader = ChuteDumpReader(str(path), additional_columns=extra, dt=float(meta["dt"]))
+    reader = ChuteDumpReader(str(path), allow_truncated=stop is not None, additional_columns=extra, dt=float(meta["dt"]))
     try:
         if reader.n_atoms != large.size:
             raise ValueError(f"dump file {path} has {reader.n_atoms} atoms, the first dump {large.size}; the atom count must not change")
