@@ -1,0 +1,156 @@
+"""Segregation coupled with the transient momentum balance: limits, conservation, auto choice."""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from pysegregate.continuum.coupled import AUTO_SLOPE, build_coupled, choose_model, time_scales
+from pysegregate.continuum.momentum import FlowRegimeWarning
+from pysegregate.continuum.solve import solve
+from pysegregate.io import read_netcdf, write_netcdf
+from pysegregate.scene import SceneError, validate_scene
+
+
+def scene(momentum="transient", factor=1.0, cells=40, t_end=None, n_out=101, **sections):
+    """LNB r = 1.5 scene; ``factor`` multiplies alpha0 and b (same steady state, t_seg / factor)."""
+    raw = {
+        "mixture": {"size_ratio": 1.5, "f_large": 0.5, "initial": "lnb"},
+        "segregation": {"alpha0": 0.261 * factor},
+        "diffusion": {"b": 0.04 * factor},
+        "momentum": {"model": momentum} if isinstance(momentum, str) else momentum,
+        "continuum": {"cells": cells, "t_end": 1.0, "n_out": n_out},
+    }
+    for name, values in sections.items():
+        raw.setdefault(name, {}).update(values)
+    sc = validate_scene(raw)
+    sc["continuum"]["t_end"] = t_end or 2.0 * time_scales(sc)["t_seg"]
+    return sc
+
+
+def both(sc):
+    quasi = solve({**sc, "momentum": {"model": "quasi_steady"}})
+    return quasi, solve(sc)
+
+
+def test_coupled_jacobian_is_exact_and_conserves(rng):
+    sc = scene(cells=10, momentum={"model": "transient", "slip_velocity": 0.5})
+    _, system, _ = build_coupled(sc)
+    f = 0.1 + 0.8 * rng.random(10)
+    u = np.cumsum(rng.random(10))
+    y = system.join(f, u)
+    ab = system.jacobian(y)
+    n = y.size
+    dense = np.zeros((n, n))
+    for j in range(n):
+        for i in range(max(0, j - 4), min(n, j + 5)):
+            dense[i, j] = ab[4 + i - j, j]
+    step = 1e-6
+    fd = np.column_stack([(system.rhs(y + step * e) - system.rhs(y - step * e)) / (2 * step) for e in np.eye(n)])
+    np.testing.assert_allclose(dense, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    # the f rows of every column sum to zero: Newton updates conserve the large species
+    np.testing.assert_allclose(dense[0::2].sum(axis=0), 0.0, atol=1e-12 * np.abs(dense).max())
+
+
+def test_transient_tends_to_quasi_steady_as_relaxation_gets_faster():
+    ratios, dy_com, df = [], [], []
+    for factor in (16.0, 4.0, 1.0):
+        sc = scene(factor=factor)
+        quasi, trans = both(sc)
+        ratios.append(time_scales(sc)["ratio"])
+        dy_com.append(float(np.abs(trans.y_com_L - quasi.y_com_L).max()) / sc["flow"]["height"])
+        df.append(float(np.abs(trans.f_L - quasi.f_L).max()))
+    # R shrinks by 4 each time; both differences shrink, and E = max |dy_com| / H becomes linear in R
+    assert np.all(np.diff(ratios) < 0)
+    assert np.all(np.diff(dy_com) < 0) and np.all(np.diff(df) < 0)
+    slopes = np.array(dy_com) / np.array(ratios)
+    assert abs(slopes[-1] / slopes[-2] - 1.0) < 0.1
+    assert np.all(slopes <= AUTO_SLOPE)
+    assert df[-1] < 0.05 and dy_com[-1] < 0.005  # R = 0.005 (the placeholder defaults)
+
+
+def test_start_from_rest_delays_segregation_and_ends_on_the_coupled_steady_flow():
+    sc = scene(factor=16.0, n_out=201)
+    quasi, trans = both(sc)
+    assert np.all(trans.u_x.isel(time=0) == 0) and np.all(trans.shear_rate.isel(time=0) == 0)
+    assert np.all(np.isfinite(trans.f_L)) and np.all(np.isfinite(trans.u_x))
+    assert trans.attrs["momentum_model"] == "transient" and trans.attrs["momentum_outcome"] == "flowing"
+    # the layer must shear before grains segregate: the transient lags behind the quasi-steady model
+    early = trans.time < 2 * time_scales(sc)["t_u"]
+    assert np.all(trans.y_com_L[early] <= quasi.y_com_L[early] + 1e-9)
+    # late on, the velocity is the steady flow of the segregated layer, d_mix(f_L) in the rheology
+    _, system, _ = build_coupled(sc)
+    f_end = trans.f_L.isel(time=-1).values
+    steady = system.momentum.steady_velocity(system.d_mix(f_end))
+    np.testing.assert_allclose(trans.u_x.isel(time=-1), steady, rtol=1e-3)
+    mono = system.momentum.steady_velocity(1.0)
+    assert np.abs(steady - mono).max() > 0.05 * mono.max()  # the composition matters
+
+
+@pytest.mark.parametrize(
+    "extreme",
+    [
+        {"mixture": {"size_ratio": 3.0, "f_large": 0.1}, "factor": 50.0},
+        {"mixture": {"size_ratio": 2.0, "f_large": 0.9, "initial": "mixed"}, "factor": 50.0},
+        {"mixture": {"size_ratio": 1.5, "f_large": 0.5, "initial": "snb"}, "flow": {"angle_deg": 28.8}},
+        {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "flow": {"angle_deg": 19.2}, "t_end": 2e4},
+    ],
+    ids=["r3-f0.1-fast", "r2-f0.9-fast", "near-mu_m", "near-mu_s"],
+)
+def test_conservation_and_bounds_at_the_extremes(extreme):
+    extreme = dict(extreme)
+    sc = scene(factor=extreme.pop("factor", 1.0), t_end=extreme.pop("t_end", None), cells=60, n_out=41, **extreme)
+    ds = solve(sc)
+    f = ds.f_L.values
+    assert np.all(f >= 0.0) and np.all(f <= 1.0)
+    np.testing.assert_allclose(f.mean(axis=1), f[0].mean(), rtol=1e-10)
+    assert np.all(np.isfinite(ds.u_x))
+    # a run shorter than a few relaxation times ends while the layer is still speeding up
+    relaxed = sc["continuum"]["t_end"] > 5 * time_scales(sc)["t_u"]
+    assert ds.attrs["momentum_outcome"] == ("flowing" if relaxed else "accelerating")
+
+
+def test_outputs_round_trip_through_netcdf(tmp_path):
+    ds = solve(scene(cells=20, n_out=5))
+    assert ds.u_x.dims == ("time", "y") and ds.u_x.attrs["units"] == "sqrt(g*d)"
+    assert ds.shear_rate.attrs["units"] == "sqrt(g/d)"
+    back = read_netcdf(write_netcdf(ds, tmp_path / "prediction.nc"))
+    np.testing.assert_array_equal(back.u_x, ds.u_x)
+    assert back.attrs["momentum_model"] == "transient"
+
+
+def test_auto_chooses_by_the_measured_bound_and_records_it(caplog):
+    with caplog.at_level(logging.INFO, logger="pysegregate.continuum.coupled"):
+        slow = solve(scene("auto", t_end=5000.0, n_out=3))
+    ratio = time_scales(scene())["ratio"]
+    assert slow.attrs["momentum_model"] == "quasi_steady" and "u_x" not in slow
+    assert slow.attrs["momentum_ratio"] == pytest.approx(ratio) and ratio < 0.01
+    assert slow.attrs["momentum_error_bound"] == pytest.approx(AUTO_SLOPE * ratio)
+    assert "model: auto" in slow.attrs["scene"]
+    assert "-> quasi_steady" in caplog.text
+
+    fast = solve(scene("auto", factor=16.0, n_out=3))
+    assert fast.attrs["momentum_model"] == "transient" and "u_x" in fast
+    assert fast.attrs["momentum_ratio"] > 0.01
+
+    strict, info = choose_model(scene({"model": "auto", "tolerance": 0.5 * AUTO_SLOPE * ratio}))
+    assert strict == "transient" and info["bound"] > info["tolerance"]
+
+
+def test_angle_outside_the_flowing_range():
+    with pytest.raises(SceneError, match="must lie strictly between rheology.mu_s"):
+        solve(scene("quasi_steady", t_end=100.0, flow={"angle_deg": 15.0}))
+
+    with pytest.warns(FlowRegimeWarning, match="the layer will stop"):
+        stopped = solve(scene("transient", t_end=300.0, n_out=5, flow={"angle_deg": 15.0}))
+    assert stopped.attrs["momentum_outcome"] == "stopped"
+    # no shear, no segregation: the LNB start stays where it was (up to the creep at the floor eps)
+    np.testing.assert_allclose(stopped.f_L.isel(time=-1), stopped.f_L.isel(time=0), atol=0.01)
+
+    with pytest.warns(FlowRegimeWarning, match="accelerate without bound"):
+        steep = solve(scene("auto", t_end=300.0, n_out=5, flow={"angle_deg": 32.0}))
+    assert steep.attrs["momentum_model"] == "transient"
+    assert steep.attrs["momentum_outcome"] == "accelerating"
+    assert math.isinf(steep.attrs["momentum_ratio"])
+    assert np.all(np.isfinite(steep.u_x)) and np.all((steep.f_L >= 0) & (steep.f_L <= 1))
