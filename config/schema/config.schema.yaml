@@ -71,6 +71,77 @@ properties:
       continuum: {$ref: "scene.schema.yaml#/properties/continuum"}
       dem: {$ref: "dem.schema.yaml"}
       reduce: {$ref: "reduce.schema.yaml"}
+  analysis:
+    description: >
+      Settings of calibrate, compare and the figures (options of `pysegregate calibrate`,
+      `pysegregate compare` and `pysegregate plot`).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      window:
+        description: The part of the DEM data the model is fitted to and compared with.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          exclude_base:
+            description: Leave out bins within this height of the base, in d (the solids fraction drops there).
+            type: number
+            minimum: 0
+            maximum: 1000
+            default: 2.0
+          exclude_surface:
+            description: Leave out bins within this depth of the free surface, in d.
+            type: number
+            minimum: 0
+            maximum: 1000
+            default: 3.0
+      calibrate:
+        description: Least-squares fit of the closure parameters to each scene's DEM fields.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          target:
+            description: Fit the bulk f_L(y, t), the centres of mass y_com(t), or both.
+            type: string
+            enum: [f_L, y_com, both]
+            default: f_L
+          rheology:
+            description: Take the inertial number from the DEM fields (dem) or keep the scene's mu(I) (scene).
+            type: string
+            enum: [dem, scene]
+            default: dem
+          bootstrap:
+            description: Number of bootstrap refits for the parameter uncertainty (0 = none).
+            type: integer
+            minimum: 0
+            maximum: 10000
+            default: 0
+      compare:
+        description: Metrics of the prediction against the DEM.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          steady_fraction:
+            description: The steady value is the mean over this last fraction of the time range.
+            type: number
+            exclusiveMinimum: 0
+            maximum: 1
+            default: 0.1
+          level:
+            description: Fraction of the final segregation whose time is reported as t90.
+            type: number
+            exclusiveMinimum: 0
+            exclusiveMaximum: 1
+            default: 0.9
+      summary_metric:
+        description: Dotted key of the metrics.json value drawn in the sweep summary figure (e.g. rms_y_com_L, t90.ratio).
+        type: string
+        minLength: 1
+        default: rms_y_com_L
   resources:
     description: How the jobs run on this machine (a cluster profile may override them per rule).
     type: object

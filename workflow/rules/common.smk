@@ -21,3 +21,14 @@ wildcard_constraints:
 def settings(stage):
     """Params function: the scene sections `stage` reads, so that editing them reruns it."""
     return lambda wildcards: stage_settings(SCENES[wildcards.scene], stage)
+
+
+def cli_options(command):
+    """The options of `pysegregate <command>` that the config's `analysis` section sets."""
+    analysis = config["analysis"]
+    window = analysis["window"]
+    options = {"exclude-base": window["exclude_base"], "exclude-surface": window["exclude_surface"]}
+    options.update(
+        {key.replace("_", "-"): value for key, value in analysis[command].items()}
+    )
+    return " ".join(f"--{key} {value}" for key, value in options.items())
