@@ -18,6 +18,7 @@ from pysegregate.scene import SceneError
 COMMAND_MODULES = (
     "pysegregate.commands",
     "pysegregate.reduce.cli",
+    "pysegregate.continuum.cli",
     "pysegregate.analysis.cli",
 )
 

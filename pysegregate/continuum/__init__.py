@@ -6,3 +6,8 @@ interface for a momentum balance is documented there), :mod:`.discretisation` (c
 bounded finite volumes), :mod:`.timestep` (implicit adaptive time stepping), :mod:`.initial`,
 :mod:`.exact` (exact solutions) and :mod:`.solve` (scene in, xarray.Dataset out).
 """
+
+from pysegregate.continuum import checks  # noqa: F401  (registers the scene checks)
+from pysegregate.continuum.solve import solve, write_prediction
+
+__all__ = ["solve", "write_prediction"]

@@ -130,9 +130,8 @@ class ConstantSegregation:
     needs_flow = False
 
     def __call__(self, f, state):
-        """Return (w, dw/df) at the faces."""
-        w = np.full_like(f, self.q)
-        return w, np.zeros_like(f)
+        """Return (w, dw/df) (scalars, broadcast over the faces)."""
+        return self.q, 0.0
 
     @classmethod
     def from_scene(cls, scene: dict) -> "ConstantSegregation":
@@ -171,8 +170,8 @@ class ConstantDiffusion:
     needs_flow = False
 
     def __call__(self, f, state):
-        """Return (D, dD/df) at the faces."""
-        return np.full_like(f, self.D), np.zeros_like(f)
+        """Return (D, dD/df) (scalars, broadcast over the faces)."""
+        return self.D, 0.0
 
     @classmethod
     def from_scene(cls, scene: dict) -> "ConstantDiffusion":

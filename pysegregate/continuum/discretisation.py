@@ -38,18 +38,21 @@ BANDS = (2, 2)
 
 
 def _van_leer(f: np.ndarray):
-    """Limited slopes s_j and their derivatives ds/da, ds/db (a = f_j - f_{j-1}, b = f_{j+1} - f_j)."""
-    a, b = np.diff(f)[:-1], np.diff(f)[1:]
+    """Limited slopes of the inner cells and their derivatives.
+
+    s = 2 a b / (a + b) if a b > 0 else 0, a = f_j - f_{j-1}, b = f_{j+1} - f_j;
+    ds/da = 2 b^2 / (a + b)^2, ds/db = 2 a^2 / (a + b)^2 where a b > 0 (written with the ratios
+    a / (a + b), b / (a + b) <= 1, so tiny differences neither overflow nor divide by zero).
+    Returns (s, ds/da, ds/db), each of shape (cells - 2,).
+    """
+    diff = f[1:] - f[:-1]
+    a, b = diff[:-1], diff[1:]
     ab = a * b
     same = ab > 0.0
     total = np.where(same, a + b, 1.0)
-    s = np.zeros_like(f)
-    ds_da = np.zeros_like(f)
-    ds_db = np.zeros_like(f)
-    s[1:-1] = np.where(same, 2.0 * ab / total, 0.0)
-    ds_da[1:-1] = np.where(same, 2.0 * (b / total) ** 2, 0.0)
-    ds_db[1:-1] = np.where(same, 2.0 * (a / total) ** 2, 0.0)
-    return s, ds_da, ds_db
+    s = same * (2.0 * ab / total)
+    ra, rb = a / total, b / total
+    return s, same * (2.0 * rb * rb), same * (2.0 * ra * ra)
 
 
 class SegregationOperator:
@@ -59,7 +62,7 @@ class SegregationOperator:
     ----------
     grid : Grid
     segregation : callable
-        ``segregation(f_face, state) -> (w, dw/df)``, see :mod:`~.closures`.
+        ``segregation(f_face, state) -> (w, dw/df)``, see :mod:`~.closures` (scalars allowed).
     diffusion : callable
         ``diffusion(f_face, state) -> (D, dD/df)``.
     """
@@ -69,56 +72,72 @@ class SegregationOperator:
         self.segregation = segregation
         self.diffusion = diffusion
 
-    def _faces(self, f: np.ndarray, state: FlowState | None):
-        slope, ds_da, ds_db = _van_leer(f)
-        lower = f[:-1] + 0.5 * slope[:-1]
-        upper = f[1:] - 0.5 * slope[1:]
-        mean = 0.5 * (f[:-1] + f[1:])
-        w, dw = self.segregation(mean, state)
-        d, dd = self.diffusion(mean, state)
-        return slope, ds_da, ds_db, lower, upper, w, dw, d, dd
+    def _reconstruct(self, f: np.ndarray):
+        """Face states f^- (from below) and f^+ (from above), and the slope derivatives."""
+        s, ds_da, ds_db = _van_leer(f)
+        lower = f[:-1].copy()
+        upper = f[1:].copy()
+        lower[1:] += 0.5 * s
+        upper[:-1] -= 0.5 * s
+        return lower, upper, ds_da, ds_db
 
     def face_flux(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """Total upward flux of the large species at the interior faces, shape (cells - 1,)."""
-        _, _, _, lower, upper, w, _, d, _ = self._faces(f, state)
-        return w * lower * (1.0 - upper) - d * np.diff(f) / self.grid.dy
+        lower, upper, _, _ = self._reconstruct(f)
+        mean = 0.5 * (f[:-1] + f[1:])
+        w = self.segregation(mean, state)[0]
+        d = self.diffusion(mean, state)[0]
+        return w * lower * (1.0 - upper) - d * (f[1:] - f[:-1]) / self.grid.dy
 
     def rhs(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """df/dt per cell, shape (cells,)."""
         flux = self.face_flux(f, state)
         out = np.empty_like(f)
         out[0] = -flux[0]
-        out[1:-1] = -np.diff(flux)
+        np.subtract(flux[:-1], flux[1:], out=out[1:-1])
         out[-1] = flux[-1]
-        return out / self.grid.dy
+        out *= 1.0 / self.grid.dy
+        return out
 
     def jacobian(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """d rhs / d f as a (5, cells) banded array for ``solve_banded((2, 2), ...)``."""
         dy = self.grid.dy
-        _, ds_da, ds_db, lower, upper, w, dw, d, dd = self._faces(f, state)
-        grad = np.diff(f) / dy
-        # dF_i / d f_{i+m}, m = -1, 0, 1, 2, through the reconstructed states, the face-mean
-        # composition (closures) and the central gradient.
-        d_lower = w * (1.0 - upper)
-        d_upper = -w * lower
-        d_mean = 0.5 * (dw * lower * (1.0 - upper) - dd * grad)
-        sa_lo, sb_lo = ds_da[:-1], ds_db[:-1]  # slope of cell i
-        sa_up, sb_up = ds_da[1:], ds_db[1:]  # slope of cell i + 1
-        c = {
-            -1: d_lower * (-0.5 * sa_lo),
-            0: d_lower * (1.0 + 0.5 * (sa_lo - sb_lo)) + d_upper * (0.5 * sa_up) + d_mean + d / dy,
-            1: d_lower * (0.5 * sb_lo) + d_upper * (1.0 - 0.5 * (sa_up - sb_up)) + d_mean - d / dy,
-            2: d_upper * (-0.5 * sb_up),
-        }
         n = f.size
+        lower, upper, ds_da, ds_db = self._reconstruct(f)
+        mean = 0.5 * (f[:-1] + f[1:])
+        w, dw = self.segregation(mean, state)
+        d, dd = self.diffusion(mean, state)
+        grad = (f[1:] - f[:-1]) / dy
+        # dF_i/df through the reconstructed states, the face-mean composition and the gradient
+        d_lower = w * (1.0 - upper) / dy
+        d_upper = -w * lower / dy
+        d_mean = 0.5 * (dw * lower * (1.0 - upper) - dd * grad) / dy
+        central = d_mean + d / dy**2
+        # c[m][i] = dF_i / df_{i+m}; the slope of cell j (1 <= j <= n-2) is ds_da/ds_db[j - 1]
+        c_m1 = np.zeros(n - 1)
+        c_0 = d_lower + central
+        c_1 = d_upper + d_mean - d / dy**2
+        c_2 = np.zeros(n - 1)
+        # slope of the lower cell i (faces 1 .. n-2) enters f^- = f_i + s_i / 2
+        lo = d_lower[1:]
+        c_m1[1:] -= 0.5 * lo * ds_da
+        c_0[1:] += 0.5 * lo * (ds_da - ds_db)
+        c_1[1:] += 0.5 * lo * ds_db
+        # slope of the upper cell i + 1 (faces 0 .. n-3) enters f^+ = f_{i+1} - s_{i+1} / 2
+        up = d_upper[:-1]
+        c_0[:-1] += 0.5 * up * ds_da
+        c_1[:-1] -= 0.5 * up * (ds_da - ds_db)
+        c_2[:-1] -= 0.5 * up * ds_db
+        # face i adds +dF_i/dy to row i + 1 and -dF_i/dy to row i (band row = 2 + row - col)
         ab = np.zeros((5, n))
-        faces = np.arange(n - 1)
-        for m, cm in c.items():
-            cols = faces + m
-            ok = (cols >= 0) & (cols < n)
-            # face i adds +dF_i/dy to row i + 1 and -dF_i/dy to row i
-            ab[3 - m, cols[ok]] += cm[ok] / dy
-            ab[2 - m, cols[ok]] -= cm[ok] / dy
+        ab[4, : n - 2] = c_m1[1:]
+        ab[3, : n - 2] -= c_m1[1:]
+        ab[3, : n - 1] += c_0
+        ab[2, : n - 1] -= c_0
+        ab[2, 1:] += c_1
+        ab[1, 1:] -= c_1
+        ab[1, 2:] += c_2[:-1]
+        ab[0, 2:] -= c_2[:-1]
         return ab
 
 

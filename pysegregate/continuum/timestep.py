@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import solve_banded
+from scipy.linalg import lapack
 
 __all__ = ["integrate", "Trajectory"]
 
@@ -42,6 +42,7 @@ W_0 = -((1.0 - GAMMA) ** 2) / (GAMMA * (2.0 - GAMMA))
 ERR = (-3.0 * GAMMA**2 + 4.0 * GAMMA - 2.0) / (6.0 * (2.0 - GAMMA))
 NEWTON_TOL = 0.03
 NEWTON_MAXITER = 8
+_GBTRF, _GBTRS = lapack.dgbtrf, lapack.dgbtrs
 
 
 @dataclass
@@ -66,30 +67,47 @@ class Trajectory:
 
 
 class _Newton:
-    """Simplified Newton solver of x - d h R(x) = c with a fixed banded matrix."""
+    """Simplified Newton solver of x - d h R(x) = c with one banded LU per step."""
 
     def __init__(self, system, stats):
         self.system, self.stats = system, stats
+        self.lower, self.upper = system.bands
 
-    def matrix(self, jac: np.ndarray, h: float) -> np.ndarray:
-        m = -D * h * jac
-        m[self.system.bands[1]] += 1.0
-        self.m = m
-        return m
+    def factor(self, jac: np.ndarray, h: float) -> None:
+        """LU-factorise M = I - d h J (J in the (lower + upper + 1, n) band layout)."""
+        kl, ku = self.lower, self.upper
+        m = np.zeros((2 * kl + ku + 1, jac.shape[1]))
+        m[kl:] = (-D * h) * jac
+        m[kl + ku] += 1.0
+        self.lu, self.piv, info = _GBTRF(m, kl, ku, overwrite_ab=1)
+        if info != 0:
+            raise RuntimeError(f"singular Newton matrix (LAPACK gbtrf info = {info})")
+
+    def apply_inverse(self, b: np.ndarray) -> np.ndarray:
+        """M^{-1} b."""
+        return _GBTRS(self.lu, self.lower, self.upper, b, self.piv)[0]
 
     def solve(self, c, guess, dh, scale):
+        """Return x with x - dh R(x) = c, or None if the iteration does not contract."""
         x = guess
-        previous = math.inf
+        previous = None
         for _ in range(NEWTON_MAXITER):
             residual = c + dh * self.system.rhs(x) - x
             self.stats["rhs_evaluations"] += 1
             self.stats["newton_iterations"] += 1
-            delta = solve_banded(self.system.bands, self.m, residual, check_finite=False)
+            delta = self.apply_inverse(residual)
             x = x + delta
-            size = np.max(np.abs(delta) / scale)
-            if not np.isfinite(size) or size > 2.0 * previous:
+            size = float(np.max(np.abs(delta) / scale))
+            if not np.isfinite(size):
                 return None
-            if size < NEWTON_TOL:
+            if previous is not None:
+                rate = size / previous if previous > 0 else 0.0
+                if rate >= 0.9:
+                    return None
+                # estimated distance to the solution after this update
+                if size * rate / (1.0 - rate) < NEWTON_TOL:
+                    return x
+            if size < NEWTON_TOL * NEWTON_TOL:
                 return x
             previous = size
         return None
@@ -118,6 +136,11 @@ def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None) -
     -------
     Trajectory
     """
+    with np.errstate(under="ignore"):
+        return _integrate(system, y0, output_times, rtol, atol, steady_rate, h0)
+
+
+def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Trajectory:
     out_t = np.asarray(output_times, dtype=float)
     if out_t.ndim != 1 or out_t.size == 0 or out_t[0] < 0 or np.any(np.diff(out_t) <= 0):
         raise ValueError("output_times must be a non-empty, strictly increasing list of times >= 0")
@@ -152,22 +175,24 @@ def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None) -
             h = t_end - t
         if h <= 1e-14 * max(t, 1.0):
             raise RuntimeError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
-        newton.matrix(jac, h)
+        newton.factor(jac, h)
         dh = D * h
         scale = atol + rtol * np.abs(y)
+        y1 = None
         yg = newton.solve(y + dh * z0, y + GAMMA * h * z0, dh, scale)
         if yg is not None:
             zg = (yg - y) / dh - z0
             rhs_1 = W_G * yg + W_0 * y
             y1 = newton.solve(rhs_1, yg + (1.0 - GAMMA) * h * zg, dh, scale)
-        if yg is None or y1 is None:
+        if y1 is None:
             stats["newton_failures"] += 1
             h *= 0.25
             continue
         z1 = (y1 - rhs_1) / dh
-        est = ERR * h * (z0 / GAMMA - zg / (GAMMA * (1.0 - GAMMA)) + z1 / (1.0 - GAMMA))
-        est = solve_banded(system.bands, newton.m, est, check_finite=False)
-        err = np.max(np.abs(est) / (atol + rtol * np.maximum(np.abs(y), np.abs(y1))))
+        est = newton.apply_inverse(
+            ERR * h * (z0 / GAMMA - zg / (GAMMA * (1.0 - GAMMA)) + z1 / (1.0 - GAMMA))
+        )
+        err = float(np.max(np.abs(est) / (atol + rtol * np.maximum(np.abs(y), np.abs(y1)))))
         if not err <= 1.0:
             stats["rejected_error"] += 1
             h *= max(0.2, 0.9 * err ** (-1.0 / 3.0)) if np.isfinite(err) else 0.2
