@@ -56,6 +56,8 @@ FREE_PARAMETERS = {
 }
 # Scene sections that describe the model (as opposed to the scene's mixture and flow).
 MODEL_SECTIONS = ("segregation", "diffusion", "rheology", "momentum", "continuum")
+# The sections a calibration sets: its ``parameters`` output, to be merged into a scene.
+PARAMETER_SECTIONS = ("segregation", "diffusion", "rheology")
 # What the model is fitted to.
 TARGETS = ("f_L", "y_com", "both")
 
@@ -244,7 +246,7 @@ class FitResult:
             "correlation": {a: dict(zip(names, _floats(row))) for a, row in zip(names, self.correlation)},
             **self.info,
         }
-        return {"parameters": copy.deepcopy(self.closures), "fit": fit}
+        return {"parameters": {k: copy.deepcopy(self.closures[k]) for k in PARAMETER_SECTIONS}, "fit": fit}
 
 
 def _floats(values: Iterable) -> list[float]:
@@ -270,7 +272,7 @@ class _Problem:
 
     def solve(self, target: _Target, closures: Mapping) -> xr.Dataset:
         scene = dict(target.scene)
-        scene.update(copy.deepcopy({k: closures[k] for k in MODEL_SECTIONS if k in closures}))
+        scene.update(copy.deepcopy({k: closures[k] for k in PARAMETER_SECTIONS}))
         self.n_solves += 1
         return self.solver(scene)
 
@@ -291,7 +293,7 @@ class _Problem:
 
 
 def _default_solver(scene: Mapping) -> xr.Dataset:
-    from pysegregate import solve
+    from pysegregate.continuum.solve import solve
 
     return solve(scene)
 
@@ -304,8 +306,8 @@ def _least_squares(problem: _Problem, x0: np.ndarray, weights: np.ndarray | None
         r = problem.residuals(x)
         return r if w is None else r * w
 
-    return least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=1e-3,
-                         x_scale=1.0, xtol=1e-8, ftol=1e-10, gtol=1e-10), (lo, hi)
+    return least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=1e-2,
+                         x_scale=1.0, xtol=1e-5, ftol=1e-8, gtol=1e-8), (lo, hi)
 
 
 def _check_segregation(targets: list[_Target], names: list[str]) -> None:
@@ -352,11 +354,17 @@ def _check_identifiable(names, values, logp, bounds, jac, cov_log, max_rel_se):
             f"only the ratio alpha0/(c b)); add transient data or fix one of them"
         )
     rel = np.sqrt(np.diag(cov_log))
-    for name, value, r in zip(names, values, rel):
+    corr = cov_log / np.outer(rel, rel)
+    for i, (name, value, r) in enumerate(zip(names, values, rel)):
         if r > max_rel_se:
+            partner = [f"{names[j]} (correlation {corr[i, j]:+.4f})" for j in range(len(names))
+                       if j != i and abs(corr[i, j]) > 0.99]
+            hint = (f"; it is strongly correlated with {', '.join(partner)}: the data determine mainly their "
+                    f"combination (steady profiles fix only alpha0/(c b)), add transient data or fix one"
+                    if partner else "")
             raise IdentifiabilityError(
                 f"{name} is not determined by the data: relative standard error {100 * r:.0f} % "
-                f"(> {100 * max_rel_se:.0f} %) around {value:.3g}"
+                f"(limit {100 * max_rel_se:.0f} %) around {value:.3g}{hint}"
             )
 
 
@@ -401,7 +409,7 @@ def calibrate(
     bootstrap: int = 0,
     bootstrap_by: str = "auto",
     seed: int = 0,
-    max_rel_se: float = 1.0,
+    max_rel_se: float = 0.5,
     solver: Callable[[Mapping], xr.Dataset] | None = None,
 ) -> FitResult:
     """Fit one parameter set of the chosen closures to one or more DEM fields files.
@@ -432,7 +440,8 @@ def calibrate(
     seed : int
         Seed of the bootstrap draws.
     max_rel_se : float
-        A relative standard error above this means the parameter is not determined (error).
+        A relative standard error above this (default 50 %) means the parameter is not
+        determined (error).
     solver : callable, optional
         ``solver(scene) -> Dataset``; default :func:`pysegregate.solve`.
 

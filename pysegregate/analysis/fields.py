@@ -18,8 +18,6 @@ __all__ = ["Window", "scene_of", "surface_height", "bulk_mask", "on_grid", "REQU
 # Variables every fields/prediction file must hold for the analysis stage.
 REQUIRED = ("f_L", "y_com_L", "y_com_S")
 
-# Names under which a reduced DEM file may store the free-surface height over time.
-_SURFACE_NAMES = ("free_surface", "surface_height", "height")
 
 
 @dataclass(frozen=True)
@@ -84,12 +82,11 @@ def scene_of(ds: xr.Dataset) -> dict:
 def surface_height(ds: xr.Dataset) -> float:
     """Height of the free surface above the base (d).
 
-    The median of a stored free-surface time series if the file has one, else the scene's
-    ``flow.height``.
+    The median of the ``free_surface(time)`` series of reduced DEM fields if the file has one,
+    else the scene's ``flow.height``.
     """
-    for name in _SURFACE_NAMES:
-        if name in ds.data_vars and ds[name].dims == ("time",):
-            return float(np.median(ds[name].values))
+    if "free_surface" in ds.data_vars:
+        return float(np.median(ds["free_surface"].values))
     height = scene_of(ds).get("flow", {}).get("height")
     if height is None:
         raise ValueError("cannot tell the free-surface height: no free_surface variable and no flow.height in the scene attribute")

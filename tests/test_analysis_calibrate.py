@@ -1,0 +1,161 @@
+"""Calibration: parameters recovered from solver-generated fields with DEM-like noise, honest
+uncertainties, clear identifiability errors, joint fits, leave-one-out, the CLI and the output."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from _analysis_data import fields
+from pysegregate.analysis import IdentifiabilityError, Window, apply_fit, calibrate, calibrate_by_size_ratio, leave_one_out
+from pysegregate.cli import main
+from pysegregate.continuum.solve import solve
+from pysegregate.io import write_netcdf, write_yaml
+
+TRUE = {"alpha0": 0.2, "b": 0.05}
+NOISE_F, NOISE_COM = 0.03, 0.05  # per bin and frame; per frame (d): DEM-like for ~30 bins of d
+BINS = np.arange(0.5, 30.0, 1.0)
+
+
+def dem_like(initial="lnb", size_ratio=1.5, n_times=100, t_end=20000.0, seed=None, inertial=None, I0=0.069):
+    """Solver output on 300 cells averaged into 30 bins of width d, plus white noise."""
+    mixture = {"size_ratio": size_ratio, "f_large": 0.5, "initial": initial}
+    scene = {"mixture": mixture, "flow": {"angle_deg": 25.0, "height": 30.0},
+             "rheology": {"I0": I0}, "segregation": {"alpha0": TRUE["alpha0"]}, "diffusion": {"b": TRUE["b"]},
+             "continuum": {"cells": 300, "t_end": t_end, "output_times": [float(t) for t in np.linspace(0, t_end, n_times)]}}
+    m = solve(scene)
+    f = m["f_L"].values.reshape(n_times, 30, 10).mean(axis=2)
+    yl, ys = m["y_com_L"].values, m["y_com_S"].values
+    if seed is not None:
+        rng = np.random.default_rng(seed)
+        f = f + NOISE_F * rng.standard_normal(f.shape)
+        yl = yl + NOISE_COM * rng.standard_normal(n_times)
+        ys = ys + NOISE_COM * rng.standard_normal(n_times)
+    extra = {} if inertial is None else {"inertial_number": np.full(f.shape, inertial)}
+    return fields(m["time"].values, BINS, f, yl, ys, scene={"mixture": mixture, "flow": scene["flow"]}, **extra)
+
+
+def start(cells=60, **sections):
+    """Start scene: the schema's placeholder values (alpha0 = 0.261, b = 0.04), a coarse grid."""
+    return {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "continuum": {"cells": cells}, **sections}
+
+
+def test_one_scene_is_recovered_fast_with_the_rheology_from_the_dem():
+    """~100 output times, 30 bins, two parameters: under 10 s; I taken from the DEM's I field."""
+    tan = math.tan(math.radians(25.0))
+    inertial = 0.069 * (tan - 0.342) / (0.557 - tan) * 1.3  # the DEM flows 30 % faster than the scene says
+    ds = dem_like(seed=1, inertial=inertial, I0=0.069 * 1.3)
+    begin = time.perf_counter()
+    fit = calibrate([ds], start(cells=100))
+    elapsed = time.perf_counter() - begin
+    print(f"\none-scene calibration: {elapsed:.2f} s, {fit.info['n_forward_solves']} forward solves")
+    assert elapsed < 10.0
+    assert fit.closures["rheology"]["I0"] == pytest.approx(0.069 * 1.3, rel=1e-12)
+    assert "inertial number" in fit.info["rheology_source"]
+    for name, se, value in zip(fit.names, fit.standard_errors, fit.values):
+        assert abs(value - TRUE[name.split(".")[1]]) < 3 * se
+        assert 1e-4 < se / value < 0.05
+    assert fit.info["rms_residual"]["f_L"] == pytest.approx(NOISE_F, rel=0.1)
+    assert fit.info["n_forward_solves"] >= 3 and fit.info["wall_time_s"] > 0
+
+
+def test_uncertainty_covers_the_truth_over_noise_seeds():
+    clean = dem_like(n_times=50)
+    z, estimates, errors = [], [], []
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        noisy = clean.copy(deep=True)
+        noisy["f_L"].values += NOISE_F * rng.standard_normal(noisy["f_L"].shape)
+        fit = calibrate([noisy], start())
+        truth = np.array([TRUE["alpha0"], TRUE["b"]])
+        z.append((fit.values - truth) / fit.standard_errors)
+        estimates.append(fit.values)
+        errors.append(fit.standard_errors)
+    z = np.abs(np.array(z))
+    assert z.max() < 4.0 and np.mean(z < 2.0) >= 0.7
+    # the scatter of the estimates matches the reported error (neither absurdly large nor small)
+    ratio = np.std(estimates, axis=0, ddof=1) / np.mean(errors, axis=0)
+    assert np.all((ratio > 0.3) & (ratio < 3.0)), ratio
+
+
+def test_no_segregation_in_the_data_is_a_clear_error(rng):
+    t = np.linspace(0, 20000, 50)
+    ds = fields(t, BINS, 0.5 + NOISE_F * rng.standard_normal((t.size, BINS.size)),
+                15 + NOISE_COM * rng.standard_normal(t.size), 15 + NOISE_COM * rng.standard_normal(t.size))
+    with pytest.raises(IdentifiabilityError, match="no segregation in the data") as err:
+        calibrate([ds], start())
+    assert "segregation.alpha0 cannot be determined" in str(err.value)
+    assert "diffusion.b cannot be determined" in str(err.value)
+
+
+def test_steady_data_alone_determine_only_the_combination():
+    ds = dem_like(seed=2, n_times=40, t_end=200000.0)
+    with pytest.raises(IdentifiabilityError, match=r"not determined.*strongly correlated.*combination"):
+        calibrate([ds], start(), window=Window(t_min=100000.0))
+
+
+def test_fitting_one_parameter_with_the_other_fixed():
+    ds = dem_like(seed=3, n_times=40)
+    fit = calibrate([ds], start(diffusion={"b": TRUE["b"]}), free=["segregation.alpha0"], target="y_com")
+    assert fit.names == ["segregation.alpha0"]
+    assert abs(fit.values[0] - TRUE["alpha0"]) < 3 * fit.standard_errors[0]
+    assert fit.closures["diffusion"]["b"] == TRUE["b"]
+    with pytest.raises(ValueError, match=r"closures use \['segregation.alpha0', 'diffusion.b'\]"):
+        calibrate([ds], start(), free=["segregation.c"])
+
+
+def test_constant_closures_fit_q_and_D():
+    ds = dem_like(seed=4, n_times=40)
+    fit = calibrate([ds], start(segregation={"model": "constant", "q": 0.003}, diffusion={"model": "constant", "D": 0.02}),
+                    target="both")
+    assert fit.names == ["segregation.q", "diffusion.D"]
+    assert np.all(fit.standard_errors / fit.values < 0.2)
+    assert set(fit.info["rms_residual"]) == {"f_L", "y_com"}
+
+
+def test_joint_fit_leave_one_out_and_bootstrap_over_time_windows():
+    lnb, snb = dem_like("lnb", n_times=30, seed=5), dem_like("snb", n_times=30, seed=6)
+    joint = calibrate([lnb, snb], start(cells=40), bootstrap=3, seed=1)
+    for name, value, se in zip(joint.names, joint.values, joint.standard_errors):
+        assert abs(value - TRUE[name.split(".")[1]]) < 3 * se
+    boot = joint.info["bootstrap"]
+    assert boot["by"] == "time" and boot["n_ok"] >= 2
+    for name, se in zip(joint.names, joint.standard_errors):
+        assert 0.2 < boot["standard_errors"][name] / se < 5.0
+    loo = leave_one_out([lnb, snb], start(cells=40))
+    assert [entry["held_out"] for entry in loo] == ["fields[0]", "fields[1]"]
+    for entry in loo:
+        assert entry["metrics"]["rms_f_L_bulk_overall"] == pytest.approx(NOISE_F, rel=0.15)
+        assert entry["metrics"]["rms_y_com_L"] < 0.2
+
+
+def test_per_size_ratio_output_merges_into_a_scene_and_reproduces_the_data(tmp_path):
+    data = [dem_like(size_ratio=r, n_times=30, seed=7) for r in (1.25, 1.5)]
+    out = calibrate_by_size_ratio(data, start(cells=40))
+    assert [g["size_ratio"] for g in out["groups"]] == [1.25, 1.5]
+    write_yaml(out, tmp_path / "fit.yaml")
+    back = yaml.safe_load((tmp_path / "fit.yaml").read_text())
+    scene = apply_fit({"mixture": {"size_ratio": 1.25, "f_large": 0.5, "initial": "lnb"}}, back)
+    assert scene["segregation"]["alpha0"] == back["groups"][0]["parameters"]["segregation"]["alpha0"]
+    assert scene["segregation"]["c"] == 3.0 and scene["diffusion"]["model"] == "shear_rate"
+    prediction = solve({**scene, "continuum": {"cells": 100, "t_end": 20000.0, "n_out": 30}})
+    rms = np.sqrt(np.mean((prediction["y_com_L"].values - data[0]["y_com_L"].values) ** 2))
+    assert rms < 1.5 * NOISE_COM
+    with pytest.raises(ValueError, match="no parameters for size_ratio = 2"):
+        apply_fit({"mixture": {"size_ratio": 2, "f_large": 0.5}}, back)
+
+
+def test_cli_calibrate_writes_a_scene_includable_yaml(tmp_path):
+    write_netcdf(dem_like(n_times=30, seed=8), tmp_path / "fields.nc")
+    write_yaml(start(cells=40, segregation={"alpha0": TRUE["alpha0"]}), tmp_path / "start.yaml")
+    out = tmp_path / "fit.yaml"
+    argv = ["calibrate", str(tmp_path / "fields.nc"), "--scene", str(tmp_path / "start.yaml"), "-o", str(out),
+            "--free", "diffusion.b", "--exclude-base", "3", "--exclude-surface", "4"]
+    assert main(argv) == 0
+    fit = yaml.safe_load(out.read_text())
+    assert set(fit["parameters"]) == {"segregation", "diffusion", "rheology"}
+    assert fit["fit"]["window"]["exclude_base"] == 3.0 and fit["fit"]["free"] == ["diffusion.b"]
+    assert fit["fit"]["values"]["diffusion.b"] == pytest.approx(TRUE["b"], rel=0.05)
+    assert main(argv[:-2] + ["--exclude-base", "40"]) == 1  # empty window: clear error, exit 1
