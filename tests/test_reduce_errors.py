@@ -80,7 +80,7 @@ def test_missing_radius_column_says_where_it_comes_from(tmp_path):
 
 
 def test_required_stress_missing_names_the_scene_setting(run):
-    with pytest.raises(ValueError, match=r"'c_stress\[1\]'.*dem\.dump_stress"):
+    with pytest.raises(ValueError, match=r"'c_stress\[1\]'.*dem\.stress: true"):
         reduce_run(run, {"stress": True})
 
 

@@ -141,9 +141,10 @@ def test_split_files_repeated_frame_and_parallel_workers(tmp_path, rng):
     run = write_run(tmp_path, frames, steps=[0, 100, 200, 200, 300, 400], files=2)
     serial = reduce_run(run)
     np.testing.assert_allclose(serial.time.values, [0, 1, 2, 3, 4])
-    parallel = reduce_run(run, n_workers=2)
-    for name in ("phi", "f_L", "u_x", "y_com_L"):
-        np.testing.assert_array_equal(serial[name].values, parallel[name].values)
+    one_file = write_run(tmp_path / "one", frames[:3] + frames[4:])
+    for parallel in (reduce_run(run, n_workers=2), reduce_run(one_file, n_workers=2)):  # files / frames split
+        for name in ("phi", "f_L", "u_x", "y_com_L"):
+            np.testing.assert_array_equal(serial[name].values, parallel[name].values)
 
 
 def test_cli_writes_netcdf_with_units(tmp_path, capsys):

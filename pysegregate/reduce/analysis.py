@@ -15,7 +15,7 @@ from MDAnalysis.analysis.results import ResultsGroup
 
 from pysegregate.reduce.binning import STRESS_COLUMNS, STRESS_SUMS, SUMS, bin_frame
 
-__all__ = ["ChuteProfiles"]
+__all__ = ["ChuteProfiles", "sums_dataset"]
 
 
 class ChuteProfiles(AnalysisBase):
@@ -50,8 +50,10 @@ class ChuteProfiles(AnalysisBase):
         Mean centre height of the small and the large grains above ``base_top``.
     results.step, results.area : numpy.ndarray, shape (n_frames,)
         LAMMPS step and box cross-section Lx * Ly of each frame.
-    results.dataset : xarray.Dataset
-        The above on a ``time`` axis (after :meth:`run`).
+    results.time : numpy.ndarray, shape (n_frames,)
+        Time since the tilt (after :meth:`run`).
+    results.names : tuple of str
+        Names of the rows of ``results.sums``.
     """
 
     _analysis_algorithm_is_parallelizable = True
@@ -99,9 +101,23 @@ class ChuteProfiles(AnalysisBase):
                                     "area": ResultsGroup.ndarray_hstack})
 
     def _conclude(self):
-        r = self.results
-        time = (r.step - self._tilt_step) * self._dt
-        data = {name: (("time", "bin"), r.sums[:, k]) for k, name in enumerate(self._names)}
-        data.update(y_com_S=("time", r.com[:, 0]), y_com_L=("time", r.com[:, 1]), area=("time", r.area),
-                    step=("time", r.step))
-        r.dataset = xr.Dataset(data, coords={"time": time})
+        self.results.time = (self.results.step - self._tilt_step) * self._dt
+        self.results.names = self._names
+
+
+def sums_dataset(parts) -> xr.Dataset:
+    """Join the results of :class:`ChuteProfiles` runs (in time order) into one dataset of sums.
+
+    Frames whose step does not exceed an earlier one (a frame written again at the start of
+    the next dump file) are dropped.
+    """
+    def join(key):
+        return np.concatenate([part[key] for part in parts])
+
+    step = join("step")
+    keep = np.r_[True, np.diff(np.maximum.accumulate(step)) > 0]
+    sums, com = join("sums")[keep], join("com")[keep]
+    data = {name: (("time", "bin"), sums[:, k]) for k, name in enumerate(parts[0]["names"])}
+    data.update(y_com_S=("time", com[:, 0]), y_com_L=("time", com[:, 1]), area=("time", join("area")[keep]),
+                step=("time", step[keep]))
+    return xr.Dataset(data, coords={"time": join("time")[keep]})

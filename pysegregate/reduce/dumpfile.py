@@ -46,7 +46,11 @@ class DumpFileError(ValueError):
             if frame == 0
             else f"frames 0-{frame - 1} are intact (last good frame {frame - 1}, step {last_good_step})"
         )
+        self.hint = hint
         super().__init__(f"dump file {self.path}: frame {frame} is unreadable ({reason}); {good}" + (f"; {hint}" if hint else ""))
+
+    def __reduce__(self):  # picklable across worker processes
+        return type(self), (self.path, self.frame, self.last_good_step, self.reason, self.hint)
 
 
 def read_columns(path: str | Path) -> tuple[int, list[str]]:
@@ -111,6 +115,19 @@ class ChuteDumpReader(DumpReader):
         if not allow_truncated:
             self._check_complete()
 
+    def _reopen(self):
+        self._parsed = -1
+        super()._reopen()
+
+    def _read_frame(self, frame):
+        # DumpReader parses frame 0 on opening; an analysis then seeks to frame 0 and parses it
+        # again, which doubles the cost for the DEM's one-frame files. Hand out the parsed frame
+        # once instead (only without transformations, which would be applied twice).
+        if frame == self._parsed and not self._transformations:
+            self._parsed = -1
+            return self.ts
+        return super()._read_frame(frame)
+
     def _check_complete(self):
         """Raise :class:`DumpFileError` if the file goes on after its last complete frame."""
         n = self.n_frames
@@ -133,6 +150,7 @@ class ChuteDumpReader(DumpReader):
         for key in ("z", "radius"):
             if key in ts.data and not np.all(np.isfinite(ts.data[key])):
                 raise DumpFileError(self.filename, ts.frame, self._step_of(ts.frame - 1), f"non-finite {key}")
+        self._parsed = ts.frame
         return ts
 
     def _step_of(self, frame: int) -> int | None:
@@ -145,7 +163,7 @@ class ChuteDumpReader(DumpReader):
             return int(fh.readline())
 
 
-def write_dump(path: str | Path, frames: Iterable[tuple[int, np.ndarray, Mapping[str, np.ndarray]]]) -> Path:
+def write_dump(path: str | Path, frames: Iterable[tuple[int, np.ndarray, Mapping[str, np.ndarray]]], fmt: str = "%.17g") -> Path:
     """Write frames as a LAMMPS ``dump custom`` text file (orthogonal box, full precision).
 
     Parameters
@@ -155,6 +173,8 @@ def write_dump(path: str | Path, frames: Iterable[tuple[int, np.ndarray, Mapping
     frames : iterable of (step, bounds, columns)
         ``bounds`` is a (3, 2) array of box lower and upper bounds; ``columns`` maps column names
         (in output order, e.g. ``id type radius x y z vx vy vz``) to per-atom arrays.
+    fmt : str
+        printf format of the atom columns (the default round-trips float64).
 
     Returns
     -------
@@ -169,5 +189,5 @@ def write_dump(path: str | Path, frames: Iterable[tuple[int, np.ndarray, Mapping
             fh.write("ITEM: BOX BOUNDS pp pp fs\n")
             fh.write("".join(f"{float(lo)!r} {float(hi)!r}\n" for lo, hi in np.asarray(bounds, dtype=float)))
             fh.write("ITEM: ATOMS " + " ".join(columns) + "\n")
-            np.savetxt(fh, table, fmt="%.17g")
+            np.savetxt(fh, table, fmt=fmt)
     return path

@@ -8,9 +8,11 @@ prediction.
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import math
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -18,7 +20,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from pysegregate.reduce.analysis import ChuteProfiles
+from pysegregate.reduce.analysis import ChuteProfiles, sums_dataset
 from pysegregate.reduce.binning import GRAIN_DENSITY, STRESS_COLUMNS
 from pysegregate.reduce.dumpfile import ChuteDumpReader, DumpFileError, read_columns, read_types
 from pysegregate.reduce.fields import average_seeds, derive_fields, time_average
@@ -33,7 +35,7 @@ _METADATA_KEYS = ("scene", "dump_files", "base_top", "tilt_step", "dt", "layer_h
 #: Per-atom columns every dump needs, and where they come from.
 _BASE_COLUMNS = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz")
 _BASE_SOURCE = "the DEM stage's dump command (dump custom ... id type radius x y z vx vy vz); re-run `pysegregate dem`"
-_STRESS_SOURCE = "the scene setting dem.dump_stress: true (LAMMPS compute stress/atom)"
+_STRESS_SOURCE = "the scene setting dem.stress: true (LAMMPS compute stress/atom)"
 
 
 def read_metadata(dem_dir: str | Path) -> dict:
@@ -116,25 +118,41 @@ def _reduce_dump(path: Path, large: np.ndarray, edges: np.ndarray, meta: Mapping
         analysis.run(stop=stop, backend=backend, n_workers=n_workers)
     finally:
         reader.close()
-    return analysis.results.dataset
+    return analysis.results
+
+
+def _map(func, items: list, n_workers: int):
+    """``map(func, items)``, over a process pool when ``n_workers > 1``; results in order."""
+    if n_workers > 1:
+        with ProcessPoolExecutor(n_workers) as pool:
+            yield from pool.map(func, items)
+    else:
+        yield from map(func, items)
 
 
 def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mapping, n_workers: int):
-    """Per-frame sums of all dumps of one run, the species counts and a note on dropped frames."""
+    """Per-frame sums of all dumps of one run, the species counts and a note on dropped frames.
+
+    With several workers, one dump file is split by frames; several files are shared out whole.
+    """
     paths = [dem_dir / name for name in meta["dump_files"]]
     n_atoms, columns = read_columns(paths[0])
     stress = _check_columns(paths[0], columns, settings["stress"])
     types = read_types(paths[0], n_atoms, columns)
     if not np.isin(types, (1, 2)).all():
         raise ValueError(f"dump file {paths[0]} holds atom types {sorted(set(types.tolist()) - {1, 2})}: only flowing grains (types 1 small, 2 large) may be dumped")
+    for path in paths[1:]:
+        _check_columns(path, read_columns(path)[1], stress or False)
+    one_file = len(paths) == 1
+    reduce_one = functools.partial(_reduce_dump, large=types == 2, edges=edges, meta=meta, settings=settings,
+                                   stress=stress, n_workers=n_workers if one_file else 1)
     parts, incomplete = [], ""
+    results = _map(reduce_one, paths, 1 if one_file else n_workers)
     for k, path in enumerate(paths):
-        if k:
-            _check_columns(path, read_columns(path)[1], stress or False)
         try:
-            parts.append(_reduce_dump(path, types == 2, edges, meta, settings, stress, n_workers))
+            parts.append(next(results))
         except DumpFileError as exc:
-            read = sum(p.sizes["time"] for p in parts) + exc.frame
+            read = sum(len(p["step"]) for p in parts) + exc.frame
             lost = [str(p) for p in paths[k + 1:]]
             if not settings["keep_good_frames"]:
                 raise DumpFileError(exc.path, exc.frame, exc.last_good_step, exc.reason,
@@ -142,15 +160,14 @@ def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mappi
                                          f"(CLI --keep-good-frames) to reduce them, leaving out this file from frame {exc.frame} on"
                                          + (f" and the later file(s) {lost}" if lost else "")) from None
             if exc.frame:
-                parts.append(_reduce_dump(path, types == 2, edges, meta, settings, stress, n_workers, stop=exc.frame))
+                parts.append(reduce_one(path, stop=exc.frame))
             incomplete = f"{exc}; left out: {path.name} from frame {exc.frame} on" + (f" and {lost}" if lost else "")
             log.warning("%s", incomplete)
+            results.close()
             break
     if not parts:
         raise DumpFileError(paths[0], 0, None, "no readable frame in the run")
-    sums = xr.concat(parts, dim="time")
-    keep = np.r_[True, np.diff(np.maximum.accumulate(sums.step.values)) > 0]  # a frame repeated at a file boundary
-    return sums.isel(time=keep), {"n_small": int(np.sum(types == 1)), "n_large": int(np.sum(types == 2))}, incomplete
+    return sums_dataset(parts), {"n_small": int(np.sum(types == 1)), "n_large": int(np.sum(types == 2))}, incomplete
 
 
 def reduce_run(dem_dirs: str | Path | Sequence[str | Path], settings: Mapping | None = None, n_workers: int = 1) -> xr.Dataset:
