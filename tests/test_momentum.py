@@ -6,16 +6,17 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from pysegregate.continuum.closures import JopRheology
 from pysegregate.continuum.momentum import (
     FlowRegimeWarning,
     LayerMomentum,
-    MuI,
     bagnold_velocity,
     integrate,
     relaxation_rate,
 )
+from pysegregate.scene import SceneError
 
-RHEOLOGY = MuI(mu_s=0.342, mu_m=0.557, I0=0.069)  # placeholder A of physics.md §2.3
+RHEOLOGY = JopRheology(mu_s=0.342, mu_m=0.557, I0=0.069)  # placeholder A of physics.md §2.3
 THETA = math.radians(25.0)
 H, PHI = 30.0, 0.58
 
@@ -91,17 +92,17 @@ def test_basal_slip_shifts_the_steady_profile():
     m = layer(50, slip_length=slip)
     run = integrate(m, [0.0, 4000.0], rtol=1e-9, atol=1e-11)
     no_slip = bagnold_velocity(m.y, THETA, H, PHI, RHEOLOGY)
-    base_rate = RHEOLOGY.steady_inertial_number(THETA) * math.sqrt(PHI * math.cos(THETA) * H)
+    base_rate = RHEOLOGY.inertial_number(math.tan(THETA)) * math.sqrt(PHI * math.cos(THETA) * H)
     np.testing.assert_allclose(run.u[-1] - no_slip, slip * base_rate, rtol=2e-3)
 
 
 def test_angle_outside_the_flowing_range():
-    with pytest.raises(ValueError, match=r"outside the steady flowing range 18.9 < angle < 29.1 deg"):
+    with pytest.raises(SceneError, match=r"tan\(theta\) = 0.267949 must lie strictly between"):
         relaxation_rate(math.radians(15.0), H, PHI, RHEOLOGY)
-    with pytest.raises(ValueError, match="outside the steady flowing range"):
+    with pytest.raises(SceneError, match="the layer stops or accelerates without bound"):
         layer(20, angle=math.radians(35.0)).steady_velocity()
 
-    with pytest.warns(FlowRegimeWarning, match="stop"):
+    with pytest.warns(FlowRegimeWarning, match="18.9 < angle < 29.1 deg: the layer will stop"):
         run = integrate(layer(30, angle=math.radians(15.0)), [0.0, 200.0])
     assert run.outcome == "stopped"
     assert np.abs(run.u[-1]).max() < 0.01  # creep at the regularisation floor
