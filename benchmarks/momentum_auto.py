@@ -1,19 +1,21 @@
 """Measure how far the quasi-steady model is from the transient one, against R = t_u / t_seg.
 
-For each scene of a small sweep (size ratio, initial arrangement, and a factor s multiplying both
-alpha0 and b, which keeps the steady profile, physics.md §2.2, and shortens the segregation time
-t_seg by s) both momentum models are solved on the same grid and the error measure
+For each scene of a sweep both momentum models are solved on the same grid and the differences
 
-    E = max_t |y_com_L(transient) - y_com_L(quasi-steady)| / H
+    E   = max_t |y_com_L(transient) - y_com_L(quasi-steady)| / H,
+    E_f = max_{t, y} |f_L(transient) - f_L(quasi-steady)|
 
-is printed beside R (pysegregate.continuum.coupled.time_scales). The slope max(E / R) bounds E
-from above over the sweep; ``AUTO_SLOPE`` in coupled.py must not be smaller.
+are printed beside R (pysegregate.continuum.coupled.time_scales). Each run goes to 3 t_seg with
+301 outputs. The sweep: size ratio x initial arrangement x a factor s multiplying both alpha0 and
+b (same steady profile, physics.md §2.2, segregation s times faster, so R grows like s); then
+single changes of angle, mean composition, height and grid from the base case (r = 1.5, LNB).
+max(E / R) bounds E from above over the sweep; ``AUTO_SLOPE`` in coupled.py must not be smaller.
 
 Usage: python benchmarks/momentum_auto.py [--cells 50]
 """
 
 import argparse
-import math
+import itertools
 
 import numpy as np
 
@@ -22,41 +24,62 @@ from pysegregate.continuum.solve import solve
 from pysegregate.scene import validate_scene
 
 FACTORS = (1, 4, 16, 64, 256)
+VARIANTS = (
+    {"flow": {"angle_deg": 22.0}},
+    {"flow": {"angle_deg": 27.0}},
+    {"mixture": {"f_large": 0.25}},
+    {"mixture": {"f_large": 0.75}},
+    {"mixture": {"f_large": 0.9}},
+    {"mixture": {"size_ratio": 1.25, "f_large": 0.75}},
+    {"flow": {"height": 20.0}},
+    {"flow": {"height": 45.0}},
+    {"continuum": {"cells": 100}},
+)
 
 
-def scene(r, initial, factor, cells):
-    return validate_scene({
+def scene(factor, cells, r=1.5, initial="lnb", change=None):
+    raw = {
         "mixture": {"size_ratio": r, "f_large": 0.5, "initial": initial},
         "segregation": {"alpha0": 0.261 * factor},
         "diffusion": {"b": 0.04 * factor},
-        "continuum": {"cells": cells, "t_end": 1.0, "n_out": 2},
-    })
+        "flow": {},
+        "continuum": {"cells": cells},
+    }
+    for section, values in (change or {}).items():
+        raw[section].update(values)
+    return validate_scene(raw)
 
 
-def error(sc):
-    """(R, E) for one scene, run to 3 segregation times with 301 outputs."""
+def differences(sc):
+    """(R, E, E_f) for one scene."""
     scales = time_scales(sc)
     sc["continuum"].update(t_end=3.0 * scales["t_seg"], n_out=301)
     qs = solve({**sc, "momentum": {"model": "quasi_steady"}})
     tr = solve({**sc, "momentum": {"model": "transient"}})
     e = float(np.abs(tr.y_com_L - qs.y_com_L).max()) / sc["flow"]["height"]
-    return scales["ratio"], e
+    return scales["ratio"], e, float(np.abs(tr.f_L - qs.f_L).max())
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cells", type=int, default=50)
     args = parser.parse_args()
-    print(f"{'r':>4} {'initial':>7} {'factor':>6} {'R':>9} {'E':>9} {'E/R':>7}")
+    cases = [
+        (f"r={r:g} {initial}", scene(s, args.cells, r, initial), s)
+        for r, initial, s in itertools.product((1.5, 2.0), ("lnb", "mixed", "snb"), FACTORS)
+    ] + [
+        (" ".join(f"{k}={v:g}" for sec in change.values() for k, v in sec.items()) + " lnb",
+         scene(s, args.cells, change=change), s)
+        for change, s in itertools.product(VARIANTS, (0.25, 1, 16))
+    ]
+    print(f"{'case':>22} {'s':>4} {'R':>9} {'E':>9} {'E/R':>6} {'E_f':>7}")
     slopes = []
-    for r in (1.5, 2.0):
-        for initial in ("lnb", "mixed", "snb"):
-            for factor in FACTORS:
-                ratio, e = error(scene(r, initial, factor, args.cells))
-                slopes.append(e / ratio)
-                print(f"{r:4.2g} {initial:>7} {factor:6d} {ratio:9.3g} {e:9.3g} {e / ratio:7.3g}")
-    print(f"max E/R = {max(slopes):.3g} (AUTO_SLOPE = {AUTO_SLOPE}); "
-          f"ok: {max(slopes) <= AUTO_SLOPE}")
+    for label, sc, s in cases:
+        ratio, e, ef = differences(sc)
+        slopes.append(e / ratio)
+        print(f"{label:>22} {s:4g} {ratio:9.3g} {e:9.3g} {e / ratio:6.3f} {ef:7.3g}")
+    print(f"max E/R = {max(slopes):.3g} over {len(slopes)} scenes (AUTO_SLOPE = {AUTO_SLOPE}); "
+          f"bound holds: {max(slopes) <= AUTO_SLOPE}")
 
 
 if __name__ == "__main__":

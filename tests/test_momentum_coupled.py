@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 
+from pysegregate.continuum.closures import JopRheology
 from pysegregate.continuum.coupled import AUTO_SLOPE, build_coupled, choose_model, time_scales
-from pysegregate.continuum.momentum import FlowRegimeWarning
+from pysegregate.continuum.momentum import FlowRegimeWarning, bagnold_velocity
 from pysegregate.continuum.solve import solve
 from pysegregate.io import read_netcdf, write_netcdf
 from pysegregate.scene import SceneError, validate_scene
@@ -139,7 +140,7 @@ def test_auto_chooses_by_the_measured_bound_and_records_it(caplog):
 
 
 def test_angle_outside_the_flowing_range():
-    with pytest.raises(SceneError, match="must lie strictly between rheology.mu_s"):
+    with pytest.raises(SceneError, match=r"'flow.angle_deg' = 15.0: must lie strictly between atan"):
         solve(scene("quasi_steady", t_end=100.0, flow={"angle_deg": 15.0}))
 
     with pytest.warns(FlowRegimeWarning, match="the layer will stop"):
@@ -154,3 +155,32 @@ def test_angle_outside_the_flowing_range():
     assert steep.attrs["momentum_outcome"] == "accelerating"
     assert math.isinf(steep.attrs["momentum_ratio"])
     assert np.all(np.isfinite(steep.u_x)) and np.all((steep.f_L >= 0) & (steep.f_L <= 1))
+
+
+def test_basal_slip_and_a_given_initial_profile_in_a_monodisperse_layer():
+    # r = 1: d_mix = 1, so the coupled steady flow is the Bagnold profile plus the basal slip
+    flow = {"angle_deg": 25.0, "height": 30.0, "phi": 0.58}
+    mono = {"size_ratio": 1.0, "initial": "mixed"}
+    sc = scene({"model": "transient", "slip_velocity": 0.5}, t_end=3000.0, n_out=3, mixture=mono)
+    ds = solve(sc)
+    theta = math.radians(flow["angle_deg"])
+    rheology = JopRheology.from_scene(sc)
+    exact = bagnold_velocity(ds.y.values, theta, flow["height"], flow["phi"], rheology)
+    np.testing.assert_allclose(ds.u_x.isel(time=-1) - exact, 0.5, atol=2e-3)
+
+    nodes = np.linspace(0.0, flow["height"], 31)
+    profile = bagnold_velocity(nodes, theta, flow["height"], flow["phi"], rheology)
+    given = {"model": "transient", "initial_velocity": profile.tolist()}
+    ds = solve(scene(given, t_end=500.0, n_out=3, mixture=mono))
+    np.testing.assert_allclose(ds.u_x.isel(time=0), np.interp(ds.y, nodes, profile))
+    # started on the steady flow, the layer stays there (up to the interpolation of the profile)
+    drift = float(np.abs(ds.u_x.isel(time=-1) - ds.u_x.isel(time=0)).max())
+    assert drift < 0.01 * profile.max()
+
+
+def test_transient_run_stops_at_steady_state():
+    sc = scene(factor=16.0, cells=30, n_out=51, t_end=None)
+    sc["continuum"].update(stop_at_steady=True, steady_tol=1e-4, t_end=20 * sc["continuum"]["t_end"])
+    ds = solve(sc)
+    assert "steady_time" in ds.attrs and ds.time[-1] < sc["continuum"]["t_end"]
+    assert ds.attrs["momentum_outcome"] == "flowing"

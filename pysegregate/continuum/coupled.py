@@ -64,8 +64,12 @@ __all__ = ["CoupledSystem", "build_coupled", "solve_coupled", "time_scales", "ch
 
 log = logging.getLogger(__name__)
 
-AUTO_SLOPE = 1.0
-"""Measured bound: max_t |y_com_L(transient) - y_com_L(quasi-steady)| / H <= AUTO_SLOPE * R."""
+AUTO_SLOPE = 1.5
+"""Bound max_t |y_com_L(transient) - y_com_L(quasi-steady)| / H <= AUTO_SLOPE * R.
+
+Measured with benchmarks/momentum_auto.py (50 cells, 3 t_seg): E / R is largest at small R, where
+E grows linearly with R, and reached 1.14 (r = 1.25, f_L = 0.75, LNB) over 57 scenes; 1.5 leaves
+a margin for scenes outside it."""
 
 _FD_STEP = 1e-7
 
