@@ -115,25 +115,34 @@ def test_constant_closures_fit_q_and_D():
     assert set(fit.info["rms_residual"]) == {"f_L", "y_com"}
 
 
-def test_joint_fit_leave_one_out_and_bootstrap_over_time_windows():
+def test_joint_fit_and_leave_one_out():
     lnb, snb = dem_like("lnb", n_times=30, seed=5), dem_like("snb", n_times=30, seed=6)
-    joint = calibrate([lnb, snb], start(cells=40), bootstrap=3, seed=1)
+    joint = calibrate([lnb, snb], start(cells=40))
+    assert joint.info["fields"] == ["fields[0]", "fields[1]"]
     for name, value, se in zip(joint.names, joint.values, joint.standard_errors):
         assert abs(value - TRUE[name.split(".")[1]]) < 3 * se
-    boot = joint.info["bootstrap"]
-    assert boot["by"] == "time" and boot["n_ok"] >= 2
-    for name, se in zip(joint.names, joint.standard_errors):
-        assert 0.2 < boot["standard_errors"][name] / se < 5.0
     loo = leave_one_out([lnb, snb], start(cells=40))
     assert [entry["held_out"] for entry in loo] == ["fields[0]", "fields[1]"]
     for entry in loo:
+        assert entry["fit"]["fit"]["fields"] != [entry["held_out"]]
         assert entry["metrics"]["rms_f_L_bulk_overall"] == pytest.approx(NOISE_F, rel=0.15)
         assert entry["metrics"]["rms_y_com_L"] < 0.2
 
 
+@pytest.mark.parametrize("replicates, by", [(2, "seeds"), (1, "time")])
+def test_bootstrap_spread_agrees_with_the_jacobian_error(replicates, by):
+    data = [dem_like(n_times=30, seed=10 + k) for k in range(replicates)]
+    fit = calibrate(data, start(cells=40, diffusion={"b": TRUE["b"]}), free=["segregation.alpha0"], bootstrap=4, seed=2)
+    boot = fit.info["bootstrap"]
+    assert boot["by"] == by and boot["n_ok"] + boot["n_failed"] == 4 and boot["n_ok"] >= 3
+    ratio = boot["standard_errors"]["segregation.alpha0"] / fit.standard_errors[0]
+    assert 0.2 < ratio < 5.0
+    assert boot["percentile_2.5"]["segregation.alpha0"] <= boot["percentile_97.5"]["segregation.alpha0"]
+
+
 def test_per_size_ratio_output_merges_into_a_scene_and_reproduces_the_data(tmp_path):
     data = [dem_like(size_ratio=r, n_times=30, seed=7) for r in (1.25, 1.5)]
-    out = calibrate_by_size_ratio(data, start(cells=40))
+    out = calibrate_by_size_ratio(data, start(cells=40, diffusion={"b": TRUE["b"]}), free=["segregation.alpha0"])
     assert [g["size_ratio"] for g in out["groups"]] == [1.25, 1.5]
     write_yaml(out, tmp_path / "fit.yaml")
     back = yaml.safe_load((tmp_path / "fit.yaml").read_text())

@@ -42,7 +42,7 @@ __all__ = [
     "FitResult",
     "free_parameters",
     "model_scene",
-    "dem_inertial_number",
+    "dem_bulk_median",
     "calibrate",
     "calibrate_by_size_ratio",
     "leave_one_out",
@@ -58,8 +58,8 @@ FREE_PARAMETERS = {
 MODEL_SECTIONS = ("segregation", "diffusion", "rheology", "momentum", "continuum")
 # The sections a calibration sets: its ``parameters`` output, to be merged into a scene.
 PARAMETER_SECTIONS = ("segregation", "diffusion", "rheology")
-# What the model is fitted to.
-TARGETS = ("f_L", "y_com", "both")
+# What the model is fitted to: the quantities each choice includes.
+TARGETS = {"f_L": ("f_L",), "y_com": ("y_com",), "both": ("f_L", "y_com")}
 
 _SEARCH_DECADES = 4.0  # the search range is the start value times 10^(+-4)
 _NOISE_FLOOR = {"f_L": 1e-4, "y_com": 1e-4}  # (1, d): below DEM resolution
@@ -126,76 +126,76 @@ def model_scene(fields: xr.Dataset, closures: Mapping | None = None) -> dict:
     return load_scene(scene)
 
 
-def dem_inertial_number(fields: xr.Dataset, window: Window) -> float | None:
-    """Median DEM inertial number over the bulk window, or ``None`` if the file has none."""
-    if "inertial_number" not in fields.data_vars:
+def dem_bulk_median(fields: xr.Dataset, name: str, window: Window) -> float | None:
+    """Median of a DEM field (e.g. ``inertial_number``, ``phi``) over the bulk window, or ``None``."""
+    if name not in fields.data_vars:
         return None
-    values = fields["inertial_number"].values[window.times(fields)][:, bulk_mask(fields, window)]
+    values = fields[name].values[window.times(fields)][:, bulk_mask(fields, window)]
     values = values[np.isfinite(values)]
     return float(np.median(values)) if values.size else None
 
 
-def _rheology_matching(rheology: Mapping, angle_deg: float, inertial_number: float) -> dict:
-    tan = math.tan(math.radians(angle_deg))
-    out = dict(rheology)
-    out["I0"] = inertial_number * (rheology["mu_m"] - tan) / (tan - rheology["mu_s"])
-    return out
+def _rheology_matching(rheology: Mapping, angles: Sequence[float], inertial: Sequence[float]) -> dict:
+    """Rheology whose quasi-steady I at each file's angle is the DEM's (I0 averaged over files)."""
+    i0 = []
+    for angle, value in zip(angles, inertial):
+        tan = math.tan(math.radians(angle))
+        i0.append(value * (rheology["mu_m"] - tan) / (tan - rheology["mu_s"]))
+    return {**rheology, "I0": float(np.mean(i0))}
+
+
+def _model_block(model: xr.Dataset, kind: str) -> np.ndarray:
+    """The fitted quantity ``kind`` as a (time, k) array: f_L over heights, or y_com_L, y_com_S."""
+    if kind == "f_L":
+        return model["f_L"].values
+    return np.stack([model["y_com_L"].values, model["y_com_S"].values], axis=1)
 
 
 @dataclass
 class _Target:
-    """One DEM fields file prepared for fitting: data vectors, noise scales, block labels."""
+    """One DEM fields file prepared for fitting.
+
+    ``data[kind]`` is the DEM quantity on (window time, k), ``valid[kind]`` marks its finite
+    entries (bins the free surface left empty are skipped) and ``sigma[kind]`` its noise scale.
+    """
 
     name: str
     scene: dict
     time: np.ndarray
     y: np.ndarray
-    f_L: np.ndarray  # (time, bulk y)
-    y_com: np.ndarray  # (2, time): L, S
+    kinds: tuple[str, ...]
+    data: dict = field(default_factory=dict)
+    valid: dict = field(default_factory=dict)
     sigma: dict = field(default_factory=dict)
 
     @classmethod
-    def build(cls, name: str, fields: xr.Dataset, closures: Mapping | None, window: Window) -> "_Target":
+    def build(cls, name: str, fields: xr.Dataset, closures: Mapping | None, window: Window, kinds) -> "_Target":
         check_fields(fields, name)
         d = fields.isel(time=np.flatnonzero(window.times(fields)))
+        if d["time"].size < 3:
+            raise ValueError(f"{name}: the window keeps {d['time'].size} output times; need at least 3")
         ymask = bulk_mask(fields, window)
-        target = cls(
-            name=name,
-            scene=model_scene(d, closures),
-            time=d["time"].values,
-            y=d["y"].values[ymask],
-            f_L=d["f_L"].values[:, ymask],
-            y_com=np.stack([d["y_com_L"].values, d["y_com_S"].values]),
-        )
-        if target.time.size < 3:
-            raise ValueError(f"{name}: the window keeps {target.time.size} output times; need at least 3")
-        target.sigma = {"f_L": _noise(target.f_L, "f_L"), "y_com": _noise(target.y_com.T, "y_com")}
+        target = cls(name=name, scene=model_scene(d, closures), time=d["time"].values, y=d["y"].values[ymask],
+                     kinds=tuple(kinds))
+        for kind in ("f_L", "y_com"):
+            values = _model_block(d, kind)[:, ymask] if kind == "f_L" else _model_block(d, kind)
+            target.data[kind] = values
+            target.valid[kind] = np.isfinite(values)
+            target.sigma[kind] = _noise(values, kind)
         return target
 
-    def residuals(self, model: xr.Dataset, target: str) -> list[tuple[str, np.ndarray]]:
-        """``(kind, (model - DEM) / noise)`` blocks, in the order of :meth:`time_index`."""
+    def residuals(self, model: xr.Dataset) -> list[tuple[str, np.ndarray]]:
+        """``(kind, (model - DEM) / noise)`` over the valid entries, in the order of :meth:`time_index`."""
         m = on_grid(model, self.time, self.y)
-        blocks = []
-        if target in ("f_L", "both"):
-            blocks.append(("f_L", ((m["f_L"].values - self.f_L) / self.sigma["f_L"]).ravel()))
-        if target in ("y_com", "both"):
-            mc = np.stack([m["y_com_L"].values, m["y_com_S"].values])
-            blocks.append(("y_com", ((mc - self.y_com) / self.sigma["y_com"]).ravel()))
-        return blocks
+        return [(k, ((_model_block(m, k) - self.data[k]) / self.sigma[k])[self.valid[k]]) for k in self.kinds]
 
-    def time_index(self, target: str) -> np.ndarray:
+    def time_index(self) -> np.ndarray:
         """Index of the output time of every residual (for bootstrap over time windows)."""
-        it = np.arange(self.time.size)
-        parts = []
-        if target in ("f_L", "both"):
-            parts.append(np.repeat(it, self.y.size))
-        if target in ("y_com", "both"):
-            parts.append(np.tile(it, 2))
-        return np.concatenate(parts)
+        return np.concatenate([np.nonzero(self.valid[k])[0] for k in self.kinds])
 
     def segregation(self) -> np.ndarray:
         """DEM segregation y_com_L - y_com_S over the window (d)."""
-        return self.y_com[0] - self.y_com[1]
+        return self.data["y_com"][:, 0] - self.data["y_com"][:, 1]
 
     def replicate_key(self) -> tuple:
         """Scenes with equal keys are replicates (seeds) of one another."""
@@ -205,9 +205,11 @@ class _Target:
 
 
 def _noise(values: np.ndarray, kind: str) -> float:
-    """Model-free noise scale: scatter of successive output times, sqrt(1/2) std of the differences."""
+    """Model-free noise scale: sqrt(1/2) times the scatter of differences of successive output times."""
     diffs = np.diff(values, axis=0)
-    return max(float(np.std(diffs) / math.sqrt(2.0)), _NOISE_FLOOR[kind])
+    diffs = diffs[np.isfinite(diffs)]
+    scale = float(np.std(diffs) / math.sqrt(2.0)) if diffs.size else 0.0
+    return max(scale, _NOISE_FLOOR[kind])
 
 
 @dataclass
@@ -256,8 +258,8 @@ def _floats(values: Iterable) -> list[float]:
 class _Problem:
     """The residual function of one calibration, with a cache and a count of forward solves."""
 
-    def __init__(self, targets: list[_Target], names: list[str], closures: dict, target: str, solver: Callable):
-        self.targets, self.names, self.closures, self.target, self.solver = targets, names, closures, target, solver
+    def __init__(self, targets: list[_Target], names: list[str], closures: dict, solver: Callable):
+        self.targets, self.names, self.closures, self.solver = targets, names, closures, solver
         self.n_solves = 0
         self._cache: dict[tuple, np.ndarray] = {}
         self.layout: list[tuple[_Target, str, int]] = []  # (file, kind, size) of each residual block
@@ -280,7 +282,7 @@ class _Problem:
         key = tuple(np.round(logp, 14))
         if key not in self._cache:
             closures = self.with_values(np.exp(logp))
-            blocks = [(t, kind, b) for t in self.targets for kind, b in t.residuals(self.solve(t, closures), self.target)]
+            blocks = [(t, kind, b) for t in self.targets for kind, b in t.residuals(self.solve(t, closures))]
             self.layout = [(t, kind, b.size) for t, kind, b in blocks]
             r = np.concatenate([b for _, _, b in blocks])
             if not np.all(np.isfinite(r)):
@@ -289,11 +291,11 @@ class _Problem:
         return self._cache[key]
 
     def time_index(self) -> list[np.ndarray]:
-        return [t.time_index(self.target) for t in self.targets]
+        return [t.time_index() for t in self.targets]
 
 
 def _default_solver(scene: Mapping) -> xr.Dataset:
-    from pysegregate.continuum.solve import solve
+    from pysegregate import solve  # deferred: pysegregate imports its stages on import
 
     return solve(scene)
 
@@ -470,21 +472,20 @@ def calibrate(
     if unknown or not names:
         raise ValueError(f"free parameters {unknown or names}: the chosen closures use {available}")
 
+    targets = [_Target.build(name, ds, closures, window, TARGETS[target]) for name, ds in datasets]
+    bulk = {name: [dem_bulk_median(ds, name, window) for _, ds in datasets] for name in ("inertial_number", "phi")}
     rheology_source = "scene"
-    if rheology_from_dem:
-        values = [dem_inertial_number(ds, window) for _, ds in datasets]
-        if all(v is not None for v in values):
-            inertial = float(np.mean(values))
-            angle = scene_of(datasets[0][1]).get("flow", {}).get("angle_deg", 25.0)
-            closures["rheology"] = _rheology_matching(closures["rheology"], angle, inertial)
-            rheology_source = f"I0 matched to the DEM bulk inertial number I = {inertial:.4g} (median over the window)"
-
-    targets = [_Target.build(name, ds, closures, window) for name, ds in datasets]
+    if rheology_from_dem and all(v is not None for v in bulk["inertial_number"]):
+        angles = [t.scene["flow"]["angle_deg"] for t in targets]
+        closures["rheology"] = _rheology_matching(closures["rheology"], angles, bulk["inertial_number"])
+        rheology_source = (f"I0 matched to the DEM bulk inertial number (median over the window, "
+                           f"mean over files: {np.mean(bulk['inertial_number']):.4g}); mu_s, mu_m from the scene")
     _check_segregation(targets, names)
-    problem = _Problem(targets, names, closures, target, solver or _default_solver)
-    x0 = np.log([float(problem.with_values([])[n.split(".")[0]][n.split(".")[1]]) for n in names])
-    if not np.all(np.isfinite(x0)):
-        raise ValueError(f"start values of {names} must be > 0 to fit them")
+    problem = _Problem(targets, names, closures, solver or _default_solver)
+    start_values = np.array([closures[n.split(".")[0]][n.split(".")[1]] for n in names], dtype=float)
+    if not np.all(start_values > 0):
+        raise ValueError(f"start values {dict(zip(names, start_values))}: must be > 0 to fit them (the fit is in log)")
+    x0 = np.log(start_values)
     sol, bounds = _least_squares(problem, x0)
     values = np.exp(sol.x)
     cov_log = _covariance(sol.jac, sol.fun, len(names))
@@ -492,9 +493,11 @@ def calibrate(
     sd_log = np.sqrt(np.diag(cov_log))
     info = {
         "target": target,
+        "model": {"momentum": closures["momentum"]["model"], "cells": closures["continuum"]["cells"]},
         "window": window.to_dict(),
         "fields": [t.name for t in targets],
         "rheology_source": rheology_source,
+        "dem_bulk_median": {k: [None if v is None else float(v) for v in vals] for k, vals in bulk.items()},
         "cost": float(sol.cost),
         "rms_residual": _block_rms(problem, sol.x),
         "n_residuals": int(sol.fun.size),

@@ -42,8 +42,13 @@ def time_to_fraction(time: np.ndarray, series: np.ndarray, final: float, level: 
     return float(time[i - 1] + w * (time[i] - time[i - 1]))
 
 
-def _rms(x: np.ndarray, axis=None) -> np.ndarray:
-    return np.sqrt(np.mean(np.square(x), axis=axis))
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def _rms_rows(x: np.ndarray) -> list[float | None]:
+    """RMS of each row over its finite entries (``None`` for a row with none)."""
+    return [_rms(row[np.isfinite(row)]) if np.isfinite(row).any() else None for row in x]
 
 
 def _scene_summary(ds: xr.Dataset) -> dict:
@@ -103,10 +108,10 @@ def compare(
         "model": _scene_summary(model),
         "window": window.to_dict(),
         "bulk_y": [float(v) for v in d["y"].values[ymask][[0, -1]]],
-        "rms_y_com_L": float(_rms(m["y_com_L"].values - d["y_com_L"].values)),
-        "rms_y_com_S": float(_rms(m["y_com_S"].values - d["y_com_S"].values)),
-        "rms_f_L_bulk": {"time": time.tolist(), "value": _rms(df, axis=1).tolist()},
-        "rms_f_L_bulk_overall": float(_rms(df)),
+        "rms_y_com_L": _rms(m["y_com_L"].values - d["y_com_L"].values),
+        "rms_y_com_S": _rms(m["y_com_S"].values - d["y_com_S"].values),
+        "rms_f_L_bulk": {"time": time.tolist(), "value": _rms_rows(df)},
+        "rms_f_L_bulk_overall": _rms(df[np.isfinite(df)]),
     }
 
     # Steady values and segregation times: each series on its own output times.
