@@ -23,8 +23,11 @@ in closed form by partial fractions, G(f) = -Lambda ln(1 - eta) + C, with C fixe
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.optimize import brentq
+from scipy.special import roots_legendre
 
 __all__ = [
     "steady_logistic",
@@ -35,11 +38,23 @@ __all__ = [
 ]
 
 
+def _underflow_to_zero(func):
+    """Evaluate ``func`` with floating-point underflow (e^{-large} -> 0) silenced."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with np.errstate(under="ignore"):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
 def _steady_coefficients(pe: float, f_mean: float):
     b = np.expm1(pe * f_mean) / np.expm1(pe)
     return 1.0 - b, b
 
 
+@_underflow_to_zero
 def steady_logistic(z, pe: float, f_mean: float) -> np.ndarray:
     """Steady large fraction of the constant model at heights ``z = y / H``."""
     a, b = _steady_coefficients(pe, f_mean)
@@ -75,6 +90,7 @@ def _cole_hopf_coefficients(pe: float, f_mean: float, initial: str, n: np.ndarra
     return start - steady
 
 
+@_underflow_to_zero
 def cole_hopf(z, t: float, pe: float, diffusivity: float, f_mean: float, initial: str,
               modes: int = 400) -> np.ndarray:
     """Transient large fraction of the constant model at heights ``z = y / H`` and time ``t``.
@@ -144,17 +160,28 @@ def _g_of_logit(s, r: float, k: float):
 
 
 def _invert(target, r, k):
-    """f with G(f) = target (vectorised bisection in the logit; G is increasing)."""
-    lo = np.full_like(target, -750.0)
-    hi = np.full_like(target, 750.0)
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        above = _g_of_logit(mid, r, k) > target
-        hi = np.where(above, mid, hi)
-        lo = np.where(above, lo, mid)
-    return 1.0 / (1.0 + np.exp(-0.5 * (lo + hi)))
+    """f with G(f) = target, by Newton's method in the logit s.
+
+    dG/ds = d_mix^2 / (1 + k f) lies between 1 / (1 + k) and r^2, and G is asymptotically linear
+    in s at both ends, so the iteration from s = target converges quickly and safely.
+    """
+    s = np.array(target, dtype=float)
+    for _ in range(100):
+        f = 1.0 / (1.0 + np.exp(-s))
+        slope = (1.0 + (r - 1.0) * f) ** 2 / (1.0 + k * f)
+        step = (_g_of_logit(s, r, k) - target) / slope
+        s = s - np.clip(step, -20.0, 20.0)
+        if np.max(np.abs(step)) < 1e-13 * max(1.0, np.max(np.abs(s))):
+            break
+    return 1.0 / (1.0 + np.exp(-s))
 
 
+@functools.cache
+def _gauss_legendre(nodes: int):
+    return roots_legendre(nodes)
+
+
+@_underflow_to_zero
 def particle_force_steady(eta, lam: float, r: float, f_mean: float, k: float | None = None,
                           nodes: int = 400):
     """Steady large fraction of the particle-force model at heights ``eta = y / H`` in [0, 1).
@@ -182,7 +209,7 @@ def particle_force_steady(eta, lam: float, r: float, f_mean: float, k: float | N
         Centres of mass of large and small over H.
     """
     k = r if k is None else k
-    x, w = np.polynomial.legendre.leggauss(nodes)
+    x, w = _gauss_legendre(nodes)
     # substitution eta = 1 - (1 - u)^2 concentrates nodes at the surface boundary layer
     u = 0.5 * (x + 1.0)
     q_eta = 1.0 - (1.0 - u) ** 2

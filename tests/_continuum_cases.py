@@ -1,0 +1,38 @@
+"""Scenes and invariants shared by the continuum tests."""
+
+import numpy as np
+
+H = 30.0
+Q = 0.01  # percolation speed of the constant model, sqrt(g d)
+
+
+def constant_scene(pe, cells, initial, *, f_large=0.5, rtol=1e-6, atol=1e-8, **continuum):
+    """A Gray-Thornton scene (v_seg = q (1 - f), constant D) with Peclet number q H / D = pe."""
+    return {
+        "mixture": {"size_ratio": 1.5, "f_large": f_large, "initial": initial},
+        "flow": {"height": H},
+        "segregation": {"model": "constant", "q": Q},
+        "diffusion": {"model": "constant", "D": Q * H / pe},
+        "continuum": {"cells": cells, "rtol": rtol, "atol": atol, **continuum},
+    }
+
+
+def paper_scene(size_ratio=1.5, f_large=0.5, initial="lnb", **continuum):
+    """The paper's model (particle force, shear-rate diffusion, quasi-steady mu(I) flow)."""
+    return {
+        "mixture": {"size_ratio": size_ratio, "f_large": f_large, "initial": initial},
+        "continuum": continuum,
+    }
+
+
+def assert_physical(ds, f_large):
+    """Bounds, conservation and finiteness at every output time."""
+    f = ds.f_L.values
+    assert np.all(np.isfinite(f))
+    assert f.min() >= 0.0 and f.max() <= 1.0, (f.min(), f.max())
+    np.testing.assert_allclose(f.mean(axis=1), f_large, rtol=0, atol=1e-12)  # round-off
+    assert np.all(np.isfinite(ds.y_com_L.values)) and np.all(np.isfinite(ds.y_com_S.values))
+    # the two centres of mass average to the layer's (H / 2), weighted by the volume fractions
+    np.testing.assert_allclose(
+        f_large * ds.y_com_L.values + (1 - f_large) * ds.y_com_S.values, H / 2, rtol=1e-12
+    )
