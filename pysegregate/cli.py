@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "pysegregate.reduce.cli",
     "pysegregate.continuum.cli",
     "pysegregate.analysis.cli",
+    "pysegregate.study.cli",
 )
 
 

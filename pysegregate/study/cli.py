@@ -1,0 +1,29 @@
+"""``pysegregate study CONFIG.yaml -o STUDY_DIR``: the speed-accuracy study."""
+
+from __future__ import annotations
+
+import argparse
+
+from pysegregate.study.run import run_study
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``study`` subcommand."""
+    p = sub.add_parser(
+        "study",
+        help="measure cost against error knob by knob (study.csv, study.nc, cost_error.png)",
+        description="Run every case of a study config (config/study.yaml, config/study-small.yaml): the "
+                    "reference and one setting changed at a time, per stage; write the table of wall time, "
+                    "work and errors against the reference, and the cost-error figure. Finished runs are "
+                    "reused, so an interrupted study resumes.",
+    )
+    p.add_argument("config", help="study config YAML")
+    p.add_argument("-o", "--output", required=True, help="study directory")
+    p.add_argument("--stages", nargs="+", choices=["continuum", "reduction", "dem"], help="run only these stages")
+    p.set_defaults(func=_study)
+
+
+def _study(args: argparse.Namespace) -> int:
+    table = run_study(args.config, args.output, args.stages)
+    print(f"wrote {args.output}/study.csv, study.nc, cost_error.png: {table.sizes['case']} rows")
+    return 0
