@@ -90,6 +90,15 @@ def test_no_segregation_in_the_data_is_a_clear_error(rng):
     assert "diffusion.b cannot be determined" in str(err.value)
 
 
+def test_a_layer_that_never_changes_bounds_no_parameter(rng):
+    """A jammed LNB layer: the step stays put, so the best fit has no segregation at all."""
+    t = np.linspace(0, 20000, 30)
+    f = (BINS < 15).astype(float)[None, :] + NOISE_F * rng.standard_normal((t.size, BINS.size))
+    ds = fields(t, BINS, f, 7.5 + NOISE_COM * rng.standard_normal(t.size), 22.5 + NOISE_COM * rng.standard_normal(t.size))
+    with pytest.raises(IdentifiabilityError, match=r"segregation.alpha0 ran to the lower end.*do not bound it"):
+        calibrate([ds], start(cells=40))
+
+
 def test_steady_data_alone_determine_only_the_combination():
     ds = dem_like(seed=2, n_times=40, t_end=200000.0)
     with pytest.raises(IdentifiabilityError, match=r"not determined.*strongly correlated.*combination"):

@@ -336,12 +336,13 @@ def _check_identifiable(names, values, logp, bounds, jac, cov_log, max_rel_se):
     """Raise :class:`IdentifiabilityError` naming the parameters the data do not determine."""
     lo, hi = bounds
     for i, name in enumerate(names):
-        if np.isclose(logp[i], lo[i], atol=1e-6) or np.isclose(logp[i], hi[i], atol=1e-6):
-            end = "lower" if np.isclose(logp[i], lo[i], atol=1e-6) else "upper"
-            raise IdentifiabilityError(
-                f"{name} ran to the {end} end of the search range ({values[i]:.3g}, "
-                f"10^{_SEARCH_DECADES:g} times the start value): the data do not bound it"
-            )
+        for end, bound, why in (("lower", lo[i], "the best fit wants (almost) none of it"),
+                                ("upper", hi[i], "the best fit wants it arbitrarily large")):
+            if abs(logp[i] - bound) < 1e-3:
+                raise IdentifiabilityError(
+                    f"{name} ran to the {end} end of the search range ({values[i]:.3g}, "
+                    f"10^{_SEARCH_DECADES:g} times the start value): the data do not bound it ({why})"
+                )
     norms = np.linalg.norm(jac, axis=0)
     for name, n in zip(names, norms):
         if not n > 0:
@@ -365,7 +366,7 @@ def _check_identifiable(names, values, logp, bounds, jac, cov_log, max_rel_se):
                     f"combination (steady profiles fix only alpha0/(c b)), add transient data or fix one"
                     if partner else "")
             raise IdentifiabilityError(
-                f"{name} is not determined by the data: relative standard error {100 * r:.0f} % "
+                f"{name} is not determined by the data: relative standard error {100 * r:.3g} % "
                 f"(limit {100 * max_rel_se:.0f} %) around {value:.3g}{hint}"
             )
 
@@ -563,7 +564,7 @@ def _bootstrap(problem: _Problem, x: np.ndarray, n: int, by: str, seed: int) -> 
         except (RuntimeError, ValueError):
             failures += 1
             continue
-        at_bound = np.isclose(sol.x, bounds[0], atol=1e-6) | np.isclose(sol.x, bounds[1], atol=1e-6)
+        at_bound = (np.abs(sol.x - bounds[0]) < 1e-3) | (np.abs(sol.x - bounds[1]) < 1e-3)
         if sol.status <= 0 or at_bound.any():
             failures += 1
             continue

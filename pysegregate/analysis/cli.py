@@ -90,6 +90,11 @@ def _calibrate(args: argparse.Namespace) -> int:
             out = cal.calibrate_by_size_ratio(args.fields, **kwargs)
         else:
             out = cal.calibrate(args.fields, **kwargs).to_dict()
+        for group in out.get("groups", [out]):
+            fit = group["fit"]
+            where = f"size_ratio {group['size_ratio']}: " if "size_ratio" in group else ""
+            print(where + ", ".join(f"{n} = {fit['values'][n]:.4g} +- {fit['standard_errors'][n]:.2g}" for n in fit["free"])
+                  + f" ({fit['n_forward_solves']} forward solves, {fit['wall_time_s']:.1f} s)")
     write_yaml(out, args.output)
     print(f"wrote {args.output}")
     return 0
