@@ -11,6 +11,7 @@ from pysegregate.continuum.momentum import (
     FlowRegimeWarning,
     LayerMomentum,
     bagnold_velocity,
+    classify,
     integrate,
     relaxation_rate,
 )
@@ -115,3 +116,14 @@ def test_angle_outside_the_flowing_range():
     # unbounded growth at the rate friction can no longer hold back: g (sin - mu_m cos)
     accel = np.mean(m.acceleration(run.u[-1]))
     np.testing.assert_allclose(accel, math.sin(steep) - RHEOLOGY.mu_m * math.cos(steep), rtol=0.03)
+
+
+def test_steady_velocity_is_the_fixed_point_and_outcomes_are_classified():
+    m = layer(40, floor=1e-3)  # a large floor, so that the regularisation shows
+    d_mix = np.linspace(1.0, 2.0, 40)
+    steady = m.steady_velocity(d_mix)
+    np.testing.assert_allclose(m.acceleration(steady, d_mix), 0.0, atol=1e-12)
+    assert classify(m, steady, d_mix) == "flowing"
+    assert classify(m, 0.5 * steady, d_mix) == "accelerating"
+    assert classify(m, 1.5 * steady, d_mix) == "decelerating"
+    assert classify(m, 1e-4 * m.y, d_mix) == "stopped"  # creep at a tenth of the floor

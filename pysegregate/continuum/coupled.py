@@ -27,7 +27,8 @@ Scene level: :func:`solve_coupled` runs ``momentum: transient`` (and ``auto``, s
 :func:`choose_model`) and returns the netCDF-contract dataset of :func:`~.solve.solve` plus
 ``u_x(time, y)`` and ``shear_rate(time, y)``. Outside the steady flowing range of mu(I) it warns
 (:class:`~.momentum.FlowRegimeWarning`), runs to ``t_end`` and records in the attribute
-``momentum_outcome`` whether the layer stopped, flowed or kept accelerating.
+``momentum_outcome`` whether the layer stopped, reached its steady flow or kept accelerating
+(:func:`~.momentum.classify`).
 
 Model choice (``momentum: auto``): R = t_u / t_seg with t_u = 1 / lambda_1 the velocity relaxation
 time (:func:`~.momentum.relaxation_rate` at the mean composition) and t_seg = 1 / max(v_seg / H,
@@ -325,7 +326,7 @@ def solve_coupled(scene: dict) -> xr.Dataset:
         np.array([_cell_shear_rate(system.momentum, v) for v in u]),
         {"units": "sqrt(g/d)", "long_name": "shear rate du/dy (cell centre, mean of the two faces)"},
     )
-    outcome = classify(system.momentum, u[-1], run.times[-1], system.d_mix(f[-1]))
+    outcome = classify(system.momentum, u[-1], system.d_mix(f[-1]))
     ds.attrs.update(attrs, momentum_model="transient", momentum_outcome=outcome)
     log.info("momentum transient: the layer is %s at t = %.6g", outcome, run.times[-1])
     return ds

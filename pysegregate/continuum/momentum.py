@@ -250,7 +250,9 @@ class LayerMomentum:
 
     def faces(self, u: np.ndarray, d_mix=1.0) -> "FaceFlow":
         """The regularised rheology at :attr:`y_faces` for velocities ``u`` and diameters ``d_mix``."""
-        gd = self.shear_rate(u)
+        return self._faces_at(self.shear_rate(u), d_mix)
+
+    def _faces_at(self, gd: np.ndarray, d_mix) -> "FaceFlow":
         mag = np.sqrt(gd**2 + self.floor**2)
         root = np.sqrt(RHO / self.pressure)
         inertial = mag * self.face_diameter(d_mix) * root
@@ -275,9 +277,22 @@ class LayerMomentum:
         return sp.diags([g[1:], -upper - g, g[1:]], [-1, 0, 1], format="csc")
 
     def steady_velocity(self, d_mix=1.0) -> np.ndarray:
-        """The discrete steady solution (exact Bagnold face shear rates, regularisation ignored)."""
+        """The discrete steady solution for cell diameters ``d_mix``.
+
+        The steady stress at every face is exactly phi rho g sin(theta) (H - y), so the face
+        shear rates solve tau(gammadot) = tan(theta) P face by face: Newton's method (tau is
+        increasing) from the unregularised Bagnold rate I sqrt(P / rho) / d_mix. Requires a steady
+        flowing angle.
+        """
         inertial = steady_inertial_number(self.rheology, self.angle)
         gd = inertial * np.sqrt(self.pressure / RHO) / self.face_diameter(d_mix)
+        target = math.tan(self.angle) * self.pressure
+        for _ in range(50):
+            faces = self._faces_at(gd, d_mix)
+            miss = faces.stress - target
+            gd = gd - miss / faces.tangent
+            if np.max(np.abs(miss) / target) < 1e-13:
+                break
         return np.cumsum(gd * self.face_spacing)
 
 
@@ -312,8 +327,8 @@ class MomentumRun:
     u : ndarray, shape (nt, cells)
         Velocity at the cell centres.
     outcome : str
-        What the layer did by the end: ``"flowing"``, ``"stopped"`` or ``"accelerating"``
-        (see :func:`classify`).
+        What the layer is doing at the end: ``"flowing"`` (steady), ``"stopped"``,
+        ``"accelerating"`` or ``"decelerating"`` (see :func:`classify`).
     """
 
     t: np.ndarray
@@ -321,19 +336,25 @@ class MomentumRun:
     outcome: str
 
 
-def classify(model: LayerMomentum, u: np.ndarray, duration: float, d_mix=1.0) -> str:
-    """Say what a layer with velocity ``u`` is doing after a run of length ``duration``.
+def classify(model: LayerMomentum, u: np.ndarray, d_mix=1.0, rtol: float = 0.01) -> str:
+    """Say what a layer with velocity ``u`` (and cell diameters ``d_mix``) is doing.
 
-    ``"accelerating"`` if at the current mean acceleration the mean velocity would still grow by
-    more than 10 % over another ``duration``; ``"stopped"`` if the largest shear rate is below
-    ten times the regularisation floor (creep); else ``"flowing"``.
+    Returns
+    -------
+    str
+        ``"stopped"`` if the largest shear rate is below ten times the regularisation floor
+        (creep); ``"flowing"`` if a steady flow exists at this angle and ``u`` is within ``rtol``
+        (relative to its largest value) of the steady flow for ``d_mix``; else ``"accelerating"``
+        or ``"decelerating"`` by the sign of the layer-mean acceleration (still relaxing towards
+        the steady flow, or, outside the flowing range, without bound).
     """
-    accel = float(np.mean(model.acceleration(u, d_mix)))
-    if accel * duration > 0.1 * max(float(np.mean(u)), model.floor * model.height):
-        return "accelerating"
     if float(np.max(np.abs(model.shear_rate(u)))) < 10 * model.floor:
         return "stopped"
-    return "flowing"
+    if flow_regime(model.rheology, model.angle) == "flowing":
+        steady = model.steady_velocity(d_mix)
+        if float(np.max(np.abs(u - steady))) <= rtol * float(np.max(np.abs(steady))):
+            return "flowing"
+    return "accelerating" if float(np.mean(model.acceleration(u, d_mix))) > 0 else "decelerating"
 
 
 def integrate(
@@ -385,7 +406,7 @@ def integrate(
     if not sol.success:
         raise RuntimeError(f"momentum integration failed at t = {sol.t[-1]:.6g}: {sol.message}")
     u = sol.y.T
-    return MomentumRun(times, u, classify(model, u[-1], times[-1] - times[0], d_mix))
+    return MomentumRun(times, u, classify(model, u[-1], d_mix))
 
 
 @functools.cache
