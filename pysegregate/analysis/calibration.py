@@ -109,7 +109,7 @@ def model_scene(fields: xr.Dataset, closures: Mapping | None = None) -> dict:
     """
     scene = scene_of(fields)
     if not scene:
-        raise ValueError("the fields file has no 'scene' attribute: pass the scene explicitly")
+        raise ValueError("the fields file has no 'scene' attribute (pysegregate reduce writes it)")
     for key in ("dem", "reduce"):
         scene.pop(key, None)
     for key in MODEL_SECTIONS:

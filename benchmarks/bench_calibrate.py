@@ -1,0 +1,76 @@
+"""Cost of one calibration: forward solves and wall time (issue #5 goal: < 10 s).
+
+One scene (r = 1.5, f_L = 0.5, LNB, 25 deg, H = 30 d), 100 output times over 2e4 sqrt(d/g),
+30 bins of width d, two free parameters (alpha0, b). The DEM-like data are the solver's output on
+300 cells averaged into the bins, plus white noise (0.03 in f_L, 0.05 d in y_com); the fit starts
+from the schema's placeholders (alpha0 = 0.261, b = 0.04) and runs on the given number of cells.
+
+Run: ``python benchmarks/bench_calibrate.py [--repeats 3] [--cells 100 200]``.
+Prints, per grid, the median wall and CPU time of a calibration (CPU time is the fair number on a
+shared machine), the number of forward solves, the
+median time of one forward solve, and the fitted values with their errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import xarray as xr
+
+from pysegregate import solve
+from pysegregate.analysis import calibrate
+from pysegregate.scene import dump_scene
+
+TRUE = {"alpha0": 0.2, "b": 0.05}
+T_END, N_TIMES = 20000.0, 100
+
+
+def dem_like(seed: int = 1) -> xr.Dataset:
+    mixture = {"size_ratio": 1.5, "f_large": 0.5, "initial": "lnb"}
+    flow = {"angle_deg": 25.0, "height": 30.0}
+    times = [float(t) for t in np.linspace(0.0, T_END, N_TIMES)]
+    m = solve({"mixture": mixture, "flow": flow, "segregation": {"alpha0": TRUE["alpha0"]},
+               "diffusion": {"b": TRUE["b"]}, "continuum": {"cells": 300, "t_end": T_END, "output_times": times}})
+    rng = np.random.default_rng(seed)
+    f = m["f_L"].values.reshape(N_TIMES, 30, 10).mean(axis=2) + 0.03 * rng.standard_normal((N_TIMES, 30))
+    com = {k: ("time", m[k].values + 0.05 * rng.standard_normal(N_TIMES), m[k].attrs) for k in ("y_com_L", "y_com_S")}
+    return xr.Dataset(
+        {"f_L": (("time", "y"), f, m["f_L"].attrs), **com},
+        coords={"time": m["time"], "y": ("y", np.arange(0.5, 30.0, 1.0), m["y"].attrs)},
+        attrs={"scene": dump_scene({"mixture": mixture, "flow": flow})},
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--cells", type=int, nargs="+", default=[100, 200])
+    args = parser.parse_args()
+    data = dem_like()
+    for cells in args.cells:
+        start = {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "continuum": {"cells": cells}}
+        walls, cpus, fits = [], [], []
+        for _ in range(args.repeats):
+            t0, c0 = time.perf_counter(), time.process_time()
+            fits.append(calibrate([data], start))
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        one = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            solve({"mixture": {"size_ratio": 1.5, "f_large": 0.5, "initial": "lnb"}, "continuum": {
+                "cells": cells, "t_end": T_END, "output_times": [float(t) for t in data["time"].values]}})
+            one.append(time.perf_counter() - t0)
+        fit = fits[-1]
+        values = ", ".join(f"{n} = {v:.4f} +- {s:.4f}" for n, v, s in zip(fit.names, fit.values, fit.standard_errors))
+        print(f"cells = {cells}: calibration median {statistics.median(walls):.2f} s wall, "
+              f"{statistics.median(cpus):.2f} s CPU "
+              f"({fit.info['n_forward_solves']} forward solves; one solve median {statistics.median(one):.3f} s); "
+              f"{values} (true alpha0 = {TRUE['alpha0']}, b = {TRUE['b']})")
+
+
+if __name__ == "__main__":
+    main()
