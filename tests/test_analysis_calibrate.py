@@ -99,6 +99,16 @@ def test_a_layer_that_never_changes_bounds_no_parameter(rng):
         calibrate([ds], start(cells=40))
 
 
+def test_a_parameter_the_model_ignores_is_named():
+    """The real solver with b disconnected (always the true value): a zero Jacobian column."""
+    def solver_ignoring_b(scene):
+        return solve({**scene, "diffusion": {"model": "shear_rate", "b": TRUE["b"]}})
+
+    ds = dem_like(seed=9, n_times=30)
+    with pytest.raises(IdentifiabilityError, match="diffusion.b does not change the model"):
+        calibrate([ds], start(cells=40), solver=solver_ignoring_b)
+
+
 def test_steady_data_alone_determine_only_the_combination():
     ds = dem_like(seed=2, n_times=40, t_end=200000.0)
     with pytest.raises(IdentifiabilityError, match=r"not determined.*strongly correlated.*combination"):
@@ -177,3 +187,18 @@ def test_cli_calibrate_writes_a_scene_includable_yaml(tmp_path):
     assert fit["fit"]["window"]["exclude_base"] == 3.0 and fit["fit"]["free"] == ["diffusion.b"]
     assert fit["fit"]["values"]["diffusion.b"] == pytest.approx(TRUE["b"], rel=0.05)
     assert main(argv[:-2] + ["--exclude-base", "40"]) == 1  # empty window: clear error, exit 1
+
+
+def test_cli_leave_one_out(tmp_path):
+    paths = []
+    for k, initial in enumerate(("lnb", "snb")):
+        paths.append(str(tmp_path / f"{initial}.nc"))
+        write_netcdf(dem_like(initial, n_times=20, seed=20 + k), paths[-1])
+    write_yaml(start(cells=40, segregation={"alpha0": TRUE["alpha0"]}), tmp_path / "start.yaml")
+    out = tmp_path / "loo.yaml"
+    assert main(["calibrate", *paths, "--scene", str(tmp_path / "start.yaml"), "--free", "diffusion.b",
+                 "--leave-one-out", "-o", str(out)]) == 0
+    loo = yaml.safe_load(out.read_text())["leave_one_out"]
+    assert [entry["held_out"] for entry in loo] == paths
+    assert [entry["fit"]["fit"]["fields"] for entry in loo] == [paths[1:], paths[:1]]
+    assert all(entry["metrics"]["rms_y_com_L"] < 0.2 for entry in loo)
