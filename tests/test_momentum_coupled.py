@@ -138,6 +138,16 @@ def test_auto_chooses_by_the_measured_bound_and_records_it(caplog):
     strict, info = choose_model(scene({"model": "auto", "tolerance": 0.5 * AUTO_SLOPE * ratio}))
     assert strict == "transient" and info["bound"] > info["tolerance"]
 
+    # constant closures do not read the flow: the cheap model is exact, even at 35 degrees
+    blind = validate_scene({
+        "mixture": {"size_ratio": 1.5, "f_large": 0.5},
+        "flow": {"angle_deg": 35.0},
+        "segregation": {"model": "constant", "q": 0.01},
+        "diffusion": {"model": "constant", "D": 0.01},
+        "momentum": {"model": "auto"},
+    })
+    assert choose_model(blind)[0] == "quasi_steady"
+
 
 def test_angle_outside_the_flowing_range():
     with pytest.raises(SceneError, match=r"'flow.angle_deg' = 15.0: must lie strictly between atan"):

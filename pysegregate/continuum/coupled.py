@@ -263,10 +263,13 @@ def choose_model(scene: dict) -> tuple[str, dict]:
     model : {"quasi_steady", "transient"}
     info : dict
         :func:`time_scales` plus ``bound`` = AUTO_SLOPE * R (``inf`` outside the flowing range,
-        where only the transient model runs) and ``tolerance``.
+        where only the transient model runs; 0 when no closure reads the flow) and ``tolerance``.
     """
     tolerance = scene["momentum"]["tolerance"]
-    if flow_regime(JopRheology.from_scene(scene), _angle(scene)) != "flowing":
+    if not (segregation_closure(scene).needs_flow or diffusion_closure(scene).needs_flow):
+        # no closure reads the flow: both models give the same f_L
+        info = {"t_u": math.nan, "t_seg": math.nan, "ratio": 0.0, "bound": 0.0}
+    elif flow_regime(JopRheology.from_scene(scene), _angle(scene)) != "flowing":
         info = {"t_u": math.nan, "t_seg": math.nan, "ratio": math.inf, "bound": math.inf}
     else:
         info = time_scales(scene)

@@ -254,12 +254,17 @@ class LayerMomentum:
 
     def _faces_at(self, gd: np.ndarray, d_mix) -> "FaceFlow":
         mag = np.sqrt(gd**2 + self.floor**2)
-        root = np.sqrt(RHO / self.pressure)
-        inertial = mag * self.face_diameter(d_mix) * root
+        root = self._root_density_over_pressure
+        scale = self.face_diameter(d_mix) * root
+        inertial = mag * scale
         return FaceFlow(
             gd, mag, self.rheology.mu(inertial), dmu_dI(self.rheology, inertial),
-            self.pressure, self.face_diameter(d_mix) * root, root, self.floor,
+            self.pressure, scale, root, self.floor,
         )
+
+    @functools.cached_property
+    def _root_density_over_pressure(self) -> np.ndarray:
+        return np.sqrt(RHO / self.pressure)
 
     def stress(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
         """Shear stress tau at :attr:`y_faces`, m g / d^2."""
