@@ -49,6 +49,14 @@ def test_corrupted_line_in_the_first_file(run, capsys):
     assert "frame 1 is unreadable" in capsys.readouterr().err and not (run / "f.nc").exists()
 
 
+def test_empty_file_left_by_a_crash(tmp_path):
+    run = write_run(tmp_path / "dem", [frame(layers(), vx=float(k)) for k in range(4)], files=4)  # one frame per file
+    (run / "flow.2.dump").write_text("")
+    with pytest.raises(DumpFileError, match=r"flow.2.dump: frame 0 is unreadable.*2 good frame\(s\)"):
+        reduce_run(run)
+    np.testing.assert_allclose(reduce_run(run, {"keep_good_frames": True}).time.values, [0, 1])
+
+
 def test_file_shorter_than_one_frame(run):
     dump = run / "flow.0.dump"
     dump.write_text(dump.read_text()[:300])

@@ -101,12 +101,13 @@ def _check_columns(path: Path, columns: list[str], stress: bool | str) -> bool:
     has_stress = all(col in columns for col in STRESS_COLUMNS.values())
     if stress is True and not has_stress:
         col = next(c for c in STRESS_COLUMNS.values() if c not in columns)
-        raise ValueError(f"dump file {path} lacks the column '{col}' needed for reduce.stress = true; it is written with {_STRESS_SOURCE}")
+        raise ValueError(f"dump file {path} lacks the column '{col}' needed for the stress fields; it is written with {_STRESS_SOURCE}")
     return has_stress and stress is not False
 
 
 def _reduce_dump(path: Path, large: np.ndarray, edges: np.ndarray, meta: Mapping, settings: Mapping, stress: bool, n_workers: int, stop=None):
     """Per-frame sums of one dump file (frames ``[0, stop)``; with ``stop`` a truncated tail is accepted)."""
+    _check_columns(path, read_columns(path)[1], stress)
     extra = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if stress else [])
     reader = ChuteDumpReader(str(path), allow_truncated=stop is not None, additional_columns=extra, dt=float(meta["dt"]))
     try:
@@ -141,8 +142,6 @@ def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mappi
     types = read_types(paths[0], n_atoms, columns)
     if not np.isin(types, (1, 2)).all():
         raise ValueError(f"dump file {paths[0]} holds atom types {sorted(set(types.tolist()) - {1, 2})}: only flowing grains (types 1 small, 2 large) may be dumped")
-    for path in paths[1:]:
-        _check_columns(path, read_columns(path)[1], stress or False)
     one_file = len(paths) == 1
     reduce_one = functools.partial(_reduce_dump, large=types == 2, edges=edges, meta=meta, settings=settings,
                                    stress=stress, n_workers=n_workers if one_file else 1)
