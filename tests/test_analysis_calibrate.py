@@ -177,7 +177,8 @@ def test_per_size_ratio_output_merges_into_a_scene_and_reproduces_the_data(tmp_p
 
 def test_cli_calibrate_writes_a_scene_includable_yaml(tmp_path):
     write_netcdf(dem_like(n_times=30, seed=8), tmp_path / "fields.nc")
-    write_yaml(start(cells=40, segregation={"alpha0": TRUE["alpha0"]}), tmp_path / "start.yaml")
+    # a model file without `mixture`: the mixture comes from the fields
+    write_yaml({"continuum": {"cells": 40}, "segregation": {"alpha0": TRUE["alpha0"]}}, tmp_path / "start.yaml")
     out = tmp_path / "fit.yaml"
     argv = ["calibrate", str(tmp_path / "fields.nc"), "--scene", str(tmp_path / "start.yaml"), "-o", str(out),
             "--free", "diffusion.b", "--exclude-base", "3", "--exclude-surface", "4"]
@@ -185,6 +186,7 @@ def test_cli_calibrate_writes_a_scene_includable_yaml(tmp_path):
     fit = yaml.safe_load(out.read_text())
     assert set(fit["parameters"]) == {"segregation", "diffusion", "rheology"}
     assert fit["fit"]["window"]["exclude_base"] == 3.0 and fit["fit"]["free"] == ["diffusion.b"]
+    assert fit["fit"]["data_used"] == [{"y": [3.5, 25.5], "time": [0.0, 20000.0], "n_bins": 23, "n_times": 30, "height": 30.0}]
     assert fit["fit"]["values"]["diffusion.b"] == pytest.approx(TRUE["b"], rel=0.05)
     assert main(argv[:-2] + ["--exclude-base", "40"]) == 1  # empty window: clear error, exit 1
 

@@ -32,7 +32,7 @@ import xarray as xr
 from scipy.optimize import least_squares
 
 from pysegregate.analysis.fields import Window, bulk_mask, check_fields, on_grid, scene_of, surface_height
-from pysegregate.io import read_netcdf
+from pysegregate.io import read_netcdf, read_yaml
 from pysegregate.scene import load_scene
 
 __all__ = [
@@ -192,6 +192,12 @@ class _Target:
     def time_index(self) -> np.ndarray:
         """Index of the output time of every residual (for bootstrap over time windows)."""
         return np.concatenate([np.nonzero(self.valid[k])[0] for k in self.kinds])
+
+    def extent(self) -> dict:
+        """The part of the file that was fitted: heights and times (for the record)."""
+        return {"y": [float(self.y[0]), float(self.y[-1])], "time": [float(self.time[0]), float(self.time[-1])],
+                "n_bins": int(self.y.size), "n_times": int(self.time.size),
+                "height": float(self.scene["flow"]["height"])}
 
     def segregation(self) -> np.ndarray:
         """DEM segregation y_com_L - y_com_S over the window (d)."""
@@ -392,13 +398,18 @@ def _as_datasets(fields: Sequence[xr.Dataset | str | Path]) -> list[tuple[str, x
 
 
 def _closures(datasets: list[tuple[str, xr.Dataset]], scene: Mapping | str | Path | None) -> dict:
+    """The model sections of ``scene`` (a path or mapping, which may omit ``mixture``), defaults filled."""
     if scene is None:
-        base = load_scene({k: v for k, v in scene_of(datasets[0][1]).items() if k not in ("dem", "reduce")})
-    elif isinstance(scene, Mapping) and "mixture" not in scene:
-        base = load_scene({"mixture": scene_of(datasets[0][1])["mixture"], **scene})
-    else:
-        base = load_scene(scene)
-    return {k: base[k] for k in MODEL_SECTIONS if k in base}
+        scene = {k: v for k, v in scene_of(datasets[0][1]).items() if k not in ("dem", "reduce")}
+    elif not isinstance(scene, Mapping):
+        path = Path(scene)
+        if not path.is_file():
+            raise FileNotFoundError(f"scene file {path} does not exist")
+        scene = read_yaml(path) or {}
+    if "mixture" not in scene:
+        scene = {"mixture": scene_of(datasets[0][1])["mixture"], **scene}
+    base = load_scene(scene)
+    return {k: base[k] for k in MODEL_SECTIONS}
 
 
 def calibrate(
@@ -424,7 +435,7 @@ def calibrate(
     scene : mapping or path, optional
         The model choice and the start values: its sections ``segregation``, ``diffusion``,
         ``rheology``, ``momentum``, ``continuum`` apply to every file (mixture and flow always come
-        from each file). Default: those of the first file's scene.
+        from each file, so ``mixture`` may be left out). Default: those of the first file's scene.
     target : {"f_L", "y_com", "both"}
         Fit the bulk profiles f_L(y, t) (default: they hold both the rate and the steady shape),
         the centres of mass y_com_L(t), y_com_S(t), or both (each block scaled by its noise).
@@ -497,6 +508,7 @@ def calibrate(
         "model": {"momentum": closures["momentum"]["model"], "cells": closures["continuum"]["cells"]},
         "window": window.to_dict(),
         "fields": [t.name for t in targets],
+        "data_used": [t.extent() for t in targets],
         "rheology_source": rheology_source,
         "dem_bulk_median": {k: [None if v is None else float(v) for v in vals] for k, vals in bulk.items()},
         "cost": float(sol.cost),
