@@ -65,8 +65,9 @@ def test_linear_shear_profile_and_stresses(tmp_path):
         return [-(q0 * volume + mass * vx**2), -q0 * volume, -p0 * volume, zero, tau0 * volume, zero]
 
     layers = [layer(SPACING * (k + 0.5), 1 + k % 2, SPACING) for k in range(6)]
-    ds = reduce_run(write_run(tmp_path, [frame(layers, vx=lambda h: gamma * h, stress=stress)]),
-                    {"bin_width": SPACING, "y_max": 9.0})
+    run = write_run(tmp_path, [frame(layers, vx=lambda h: gamma * h, stress=stress)])
+    ds = reduce_run(run, {"bin_width": SPACING, "y_max": 9.0})
+    assert "pressure" not in reduce_run(run, {"stress": False}).data_vars
     phi = ds.phi.values[0]
     np.testing.assert_allclose(ds.u_x.values[0], gamma * ds.y.values, rtol=1e-6)
     np.testing.assert_allclose(ds.shear_rate.values[0], gamma, rtol=1e-6)

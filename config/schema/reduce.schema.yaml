@@ -43,6 +43,7 @@ properties:
       Stress fields (pressure, shear_stress, inertial_number, mu and their trace/3 variants):
       auto = when the dump carries the c_stress columns; true = required (error if the dump lacks
       them); false = skipped.
+    type: [string, boolean]
     enum: [auto, true, false]
     default: auto
   remove_streaming_stress:
@@ -59,6 +60,7 @@ properties:
       first, fields after). 0 keeps every dump frame.
     type: number
     minimum: 0
+    maximum: 1.0e+6
     default: 0.0
   free_surface_fraction:
     description: >
