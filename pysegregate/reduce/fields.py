@@ -89,8 +89,9 @@ def free_surface(phi: np.ndarray, y: np.ndarray, fraction: float) -> np.ndarray:
     """Height where the solids fraction falls to ``fraction`` of its bulk value.
 
     The bulk value is the mean ``phi`` of the bins between 1/4 and 3/4 of ``h0``, twice the
-    solids' mean height. The surface is the top of the highest bin at or above the threshold,
-    interpolated linearly between bin centres to the crossing.
+    solids' mean height. The surface is where ``phi``, interpolated linearly between the centres
+    of the highest bin at or above the threshold and the bin above it, crosses the threshold
+    (for a uniform block filling whole bins: exactly its top).
 
     Parameters
     ----------
@@ -135,9 +136,9 @@ def derive_fields(sums: xr.Dataset, y_edges: np.ndarray, free_surface_fraction: 
     Returns
     -------
     xarray.Dataset
-        ``f_L``, ``phi``, ``u_x``, ``d_mix`` (and with stress sums ``pressure``,
-        ``pressure_trace``, ``shear_stress``, ``shear_rate``, ``inertial_number``, ``mu`` and
-        their ``_trace`` variants) on ``(time, y)``; ``y_com_L``, ``y_com_S``, ``free_surface``,
+        ``f_L``, ``phi``, ``u_x``, ``d_mix``, ``shear_rate`` (and with stress sums ``pressure``,
+        ``pressure_trace``, ``shear_stress``, ``inertial_number``, ``mu`` and their ``_trace``
+        variants) on ``(time, y)``; ``y_com_L``, ``y_com_S``, ``free_surface``,
         ``mass_below``, ``mass_above``, ``n_frames`` on ``time``.
     """
     inner = slice(1, -1)
