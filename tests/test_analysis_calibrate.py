@@ -10,6 +10,7 @@ import yaml
 
 from _analysis_data import fields
 from pysegregate.analysis import IdentifiabilityError, Window, apply_fit, calibrate, calibrate_by_size_ratio, leave_one_out
+from pysegregate.analysis.calibration import dem_inertial_number, hydrostatic_inertial_number
 from pysegregate.cli import main
 from pysegregate.continuum.solve import solve
 from pysegregate.io import write_netcdf, write_yaml
@@ -59,6 +60,23 @@ def test_one_scene_is_recovered_fast_with_the_rheology_from_the_dem():
         assert 1e-4 < se / value < 0.05
     assert fit.info["rms_residual"]["f_L"] == pytest.approx(NOISE_F, rel=0.1)
     assert fit.info["n_forward_solves"] >= 3 and fit.info["wall_time_s"] > 0
+
+
+def test_inertial_number_from_the_overburden_when_the_dumps_have_no_stress():
+    """Bagnold flow: phi uniform up to H, shear rate I sqrt(phi g cos(theta) (H - y)) / d_mix."""
+    theta, inertial, height, phi, d_mix = 25.0, 0.11, 24.0, 0.58, 1.2
+    y = BINS  # 30 bins of d; the layer fills the 24 lowest
+    depth = np.clip(height - y, 0.0, None)
+    filled = (y < height)[None, :].repeat(3, axis=0).astype(float)
+    rate = inertial * np.sqrt(phi * math.cos(math.radians(theta)) * depth) / d_mix
+    ds = fields([0.0, 1.0, 2.0], y, 0.5 * filled, [5, 5, 5], [5, 5, 5],
+                phi=phi * filled, shear_rate=np.tile(rate, (3, 1)), d_mix=np.full((3, y.size), d_mix))
+    ds["free_surface"] = ("time", np.full(3, height), {"units": "d", "long_name": "free surface"})
+    got = hydrostatic_inertial_number(ds, theta).values
+    assert np.allclose(got[:, y < height], inertial, rtol=1e-12)
+    value, source = dem_inertial_number(ds, Window(), theta)
+    assert value == pytest.approx(inertial, rel=1e-12) and "hydrostatic" in source
+    assert dem_inertial_number(ds.drop_vars("shear_rate"), Window(), theta) is None
 
 
 def test_uncertainty_covers_the_truth_over_noise_seeds():

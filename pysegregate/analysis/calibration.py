@@ -10,10 +10,12 @@ output times). Standard errors and correlations come from the Jacobian at the op
 ``cov = s^2 (J^T J)^-1`` with ``s^2`` the residual variance; a bootstrap over seeds (replicate
 fields files of the same scene) or over blocks of output times refits resampled data.
 
-The rheology is taken from the DEM where the fields allow: with a stored ``inertial_number``,
-the quasi-steady model's uniform inertial number I = I0 (tan(theta) - mu_s)/(mu_m - tan(theta))
-is matched to the DEM's bulk median by setting I0 (mu_s and mu_m keep their scene values, since
-only I enters the quasi-steady model). Without it, the scene's rheology is used unchanged.
+The rheology is taken from the DEM where the fields allow: the quasi-steady model's uniform
+inertial number I = I0 (tan(theta) - mu_s)/(mu_m - tan(theta)) is matched to the DEM's bulk
+median I by setting I0 (mu_s and mu_m keep their scene values, since only I enters the
+quasi-steady model). The DEM's I is the stored ``inertial_number`` (from the stresses), or, for
+dumps without stresses, the one built from ``shear_rate``, ``d_mix`` and the hydrostatic
+(overburden) pressure of the ``phi`` profile. With neither, the scene's rheology is used.
 
 Data that cannot determine a parameter raise :class:`IdentifiabilityError`, naming the parameter.
 """
@@ -43,6 +45,8 @@ __all__ = [
     "free_parameters",
     "model_scene",
     "dem_bulk_median",
+    "dem_inertial_number",
+    "hydrostatic_inertial_number",
     "calibrate",
     "calibrate_by_size_ratio",
     "leave_one_out",
@@ -133,6 +137,38 @@ def dem_bulk_median(fields: xr.Dataset, name: str, window: Window) -> float | No
     values = fields[name].values[window.times(fields)][:, bulk_mask(fields, window)]
     values = values[np.isfinite(values)]
     return float(np.median(values)) if values.size else None
+
+
+def hydrostatic_inertial_number(fields: xr.Dataset, angle_deg: float) -> xr.DataArray:
+    """I = |du/dy| d_mix / sqrt(P/rho) with the overburden P = rho g cos(theta) int_y^top phi dy'.
+
+    For DEM fields without stresses: in a fully developed chute flow the wall-normal stress is the
+    weight of the grains above, so ``phi``, ``shear_rate`` and ``d_mix`` give the inertial number
+    (rho cancels: P / rho = g cos(theta) int phi dy'). Bins are assumed equally wide.
+    """
+    phi = fields["phi"].fillna(0.0).values
+    dy = float(np.diff(fields["y"].values).mean())
+    above = np.cumsum(phi[:, ::-1], axis=1)[:, ::-1] * dy - 0.5 * phi * dy  # overburden at bin centres
+    p_over_rho = math.cos(math.radians(angle_deg)) * above
+    loaded = p_over_rho > 0
+    inertial = np.full(phi.shape, np.nan)
+    shear = np.abs(fields["shear_rate"].values) * fields["d_mix"].values
+    inertial[loaded] = shear[loaded] / np.sqrt(p_over_rho[loaded])
+    return xr.DataArray(inertial, dims=("time", "y"), coords={"time": fields["time"], "y": fields["y"]})
+
+
+def dem_inertial_number(fields: xr.Dataset, window: Window, angle_deg: float) -> tuple[float, str] | None:
+    """Bulk median inertial number of the DEM and where it came from, or ``None`` if it cannot tell.
+
+    The stored ``inertial_number`` (from the DEM stresses) when there is one, else the hydrostatic
+    estimate of :func:`hydrostatic_inertial_number` when ``phi``, ``shear_rate``, ``d_mix`` are there.
+    """
+    if "inertial_number" in fields.data_vars:
+        return dem_bulk_median(fields, "inertial_number", window), "inertial_number (DEM stresses)"
+    if {"phi", "shear_rate", "d_mix"} <= set(fields.data_vars):
+        hydro = fields.assign(inertial_number=hydrostatic_inertial_number(fields, angle_deg))
+        return dem_bulk_median(hydro, "inertial_number", window), "inertial number with the hydrostatic pressure of the DEM phi"
+    return None
 
 
 def _rheology_matching(rheology: Mapping, angles: Sequence[float], inertial: Sequence[float]) -> dict:
@@ -485,13 +521,15 @@ def calibrate(
         raise ValueError(f"free parameters {unknown or names}: the chosen closures use {available}")
 
     targets = [_Target.build(name, ds, closures, window, TARGETS[target]) for name, ds in datasets]
-    bulk = {name: [dem_bulk_median(ds, name, window) for _, ds in datasets] for name in ("inertial_number", "phi")}
+    angles = [t.scene["flow"]["angle_deg"] for t in targets]
+    inertial = [dem_inertial_number(ds, window, angle) for (_, ds), angle in zip(datasets, angles)]
     rheology_source = "scene"
-    if rheology_from_dem and all(v is not None for v in bulk["inertial_number"]):
-        angles = [t.scene["flow"]["angle_deg"] for t in targets]
-        closures["rheology"] = _rheology_matching(closures["rheology"], angles, bulk["inertial_number"])
-        rheology_source = (f"I0 matched to the DEM bulk inertial number (median over the window, "
-                           f"mean over files: {np.mean(bulk['inertial_number']):.4g}); mu_s, mu_m from the scene")
+    if rheology_from_dem and all(i is not None and i[0] is not None for i in inertial):
+        closures["rheology"] = _rheology_matching(closures["rheology"], angles, [i[0] for i in inertial])
+        rheology_source = (f"I0 matched to the DEM bulk median {inertial[0][1]} (mean over files "
+                           f"{np.mean([i[0] for i in inertial]):.4g}); mu_s, mu_m from the scene")
+    bulk = {"inertial_number": [None if i is None else i[0] for i in inertial],
+            "phi": [dem_bulk_median(ds, "phi", window) for _, ds in datasets]}
     _check_segregation(targets, names)
     problem = _Problem(targets, names, closures, solver or _default_solver)
     start_values = np.array([closures[n.split(".")[0]][n.split(".")[1]] for n in names], dtype=float)
