@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg
 
 from pysegregate.continuum.closures import JopRheology
 from pysegregate.continuum.momentum import (
@@ -57,11 +56,9 @@ def test_steady_state_from_rest_converges_to_bagnold_at_order_three_halves():
 def test_late_relaxation_rate_matches_the_linearised_eigenvalue():
     lam_bessel = relaxation_rate(THETA, H, PHI, RHEOLOGY)
     # the closed form against the eigenvalue of the linearised (symmetric tridiagonal) operator
-    fine = layer(1600)
-    jac = fine.jacobian(fine.steady_velocity())
-    bands = np.vstack([np.append(0.0, jac.diagonal(1)), jac.diagonal()])
-    lam_fine = -scipy.linalg.eigvals_banded(bands, select="i", select_range=(1599, 1599))[0]
-    np.testing.assert_allclose(lam_fine, lam_bessel, rtol=1e-4)
+    np.testing.assert_allclose(layer(1600).relaxation_rate(), lam_bessel, rtol=1e-4)
+    # a slipping base relaxes more slowly (the layer's deficit also leaves through the slip)
+    assert layer(200, slip_length=10.0).relaxation_rate() < 0.7 * lam_bessel
 
     # the nonlinear run from rest on a coarse grid relaxes at the linearised rate: the surface
     # acceleration (no steady value needed) decays like exp(-lambda_1 t) at late times

@@ -31,7 +31,8 @@ Scene level: :func:`solve_coupled` runs ``momentum: transient`` (and ``auto``, s
 (:func:`~.momentum.classify`).
 
 Model choice (``momentum: auto``): R = t_u / t_seg with t_u = 1 / lambda_1 the velocity relaxation
-time (:func:`~.momentum.relaxation_rate` at the mean composition) and t_seg = 1 / max(v_seg / H,
+time (:meth:`~.momentum.LayerMomentum.relaxation_rate` at the mean composition, which includes
+the basal slip) and t_seg = 1 / max(v_seg / H,
 D / H^2) the segregation (or mixing) time at mid-depth for the mean composition and the
 quasi-steady flow. The largest difference of y_com_L between the two models, as a fraction of H,
 was measured to stay below ``AUTO_SLOPE * R`` (benchmarks/momentum_auto.py); ``auto`` takes the
@@ -56,12 +57,19 @@ from pysegregate.continuum.momentum import (
     LayerMomentum,
     classify,
     flow_regime,
-    relaxation_rate,
     warn_if_not_flowing,
 )
 from pysegregate.continuum.timestep import integrate
 
-__all__ = ["CoupledSystem", "build_coupled", "solve_coupled", "time_scales", "choose_model", "AUTO_SLOPE"]
+__all__ = [
+    "AUTO_SLOPE",
+    "CoupledSystem",
+    "momentum_from_scene",
+    "build_coupled",
+    "time_scales",
+    "choose_model",
+    "solve_coupled",
+]
 
 log = logging.getLogger(__name__)
 
@@ -204,30 +212,34 @@ def _operator(scene: dict, grid: Grid) -> SegregationOperator:
     return SegregationOperator(grid, segregation_closure(scene), diffusion_closure(scene))
 
 
-def build_coupled(scene: dict) -> tuple[Grid, CoupledSystem, np.ndarray]:
-    """Grid, coupled system and interleaved initial state of a validated transient scene."""
+def momentum_from_scene(scene: dict) -> LayerMomentum:
+    """The momentum operator of a validated scene (``momentum`` transient or auto parameters)."""
     flow, mom, mix = scene["flow"], scene["momentum"], scene["mixture"]
-    grid = Grid(flow["height"], scene["continuum"]["cells"])
     rheology = JopRheology.from_scene(scene)
-    r = mix["size_ratio"]
     slip_length = 0.0
     if mom["slip_velocity"] > 0:
         # Navier slip length that gives the requested slip in the steady flow (d_mix of the mean)
         base_rate = rheology.inertial_number(math.tan(_angle(scene))) * math.sqrt(
             flow["phi"] * math.cos(_angle(scene)) * flow["height"]
-        ) / (1.0 + (r - 1.0) * mix["f_large"])
+        ) / (1.0 + (mix["size_ratio"] - 1.0) * mix["f_large"])
         slip_length = mom["slip_velocity"] / base_rate
-    momentum = LayerMomentum(
-        _angle(scene), flow["height"], flow["phi"], rheology, grid.cells,
+    return LayerMomentum(
+        _angle(scene), flow["height"], flow["phi"], rheology, scene["continuum"]["cells"],
         floor=mom["shear_rate_floor"], slip_length=slip_length,
     )
+
+
+def build_coupled(scene: dict) -> tuple[Grid, CoupledSystem, np.ndarray]:
+    """Grid, coupled system and interleaved initial state of a validated transient scene."""
+    mom, mix = scene["momentum"], scene["mixture"]
+    grid = Grid(scene["flow"]["height"], scene["continuum"]["cells"])
     f0 = initial_profile(grid, mix["initial"], mix["f_large"])
     if mom["initial_velocity"] == "rest":
         u0 = np.zeros(grid.cells)
     else:
         nodes = np.linspace(0.0, grid.height, len(mom["initial_velocity"]))
         u0 = np.interp(grid.centres, nodes, mom["initial_velocity"])
-    system = CoupledSystem(_operator(scene, grid), momentum, r)
+    system = CoupledSystem(_operator(scene, grid), momentum_from_scene(scene), mix["size_ratio"])
     return grid, system, system.join(f0, u0)
 
 
@@ -237,14 +249,14 @@ def time_scales(scene: dict) -> dict:
     Returns
     -------
     dict
-        ``t_u`` (1 / lambda_1 at the mean d_mix), ``t_seg`` (1 / max(v_seg / H, D / H^2) at
+        ``t_u`` (1 / lambda_1 of the scene's grid and slip at the mean d_mix; the closed form
+        :func:`~.momentum.relaxation_rate` without slip), ``t_seg`` (1 / max(v_seg / H, D / H^2) at
         mid-depth, mean composition, quasi-steady flow) and ``ratio`` = t_u / t_seg, all in
         sqrt(d/g). Requires a steady flowing angle (:class:`~pysegregate.scene.SceneError` else).
     """
-    flow, mix = scene["flow"], scene["mixture"]
-    height, f_mean = flow["height"], mix["f_large"]
-    d_mix = 1.0 + (mix["size_ratio"] - 1.0) * f_mean
-    t_u = 1.0 / relaxation_rate(_angle(scene), height, flow["phi"], JopRheology.from_scene(scene), d_mix)
+    height, f_mean = scene["flow"]["height"], scene["mixture"]["f_large"]
+    d_mix = 1.0 + (scene["mixture"]["size_ratio"] - 1.0) * f_mean
+    t_u = 1.0 / momentum_from_scene(scene).relaxation_rate(d_mix)
     mid = Grid(height, 2)  # its only interior face is at H / 2
     operator = _operator(scene, mid)
     state = QuasiSteadyFlow.from_scene(scene, mid).state(np.full(2, f_mean))

@@ -22,18 +22,22 @@ This is physics.md §3 ("smooth floor"). tau is smooth and strictly increasing i
 1-D problem is well posed and Newton-type solvers converge); below eps the material creeps as a
 Newtonian fluid of viscosity mu(I_eps) P / eps, which is how a stopped layer looks here. Where
 gammadot >> eps the relative change of tau is eps^2 / (2 gammadot^2): with the default
-eps = 1e-4 sqrt(g/d) and 200 cells on H = 30 d, below 1e-4 everywhere in a flowing layer.
+eps = 1e-4 sqrt(g/d), 200 cells on H = 30 d and the placeholder mu(I) at 25 degrees, below 1e-5
+at every face of the steady flow (largest at the top face, where gammadot ~ I sqrt(dy); it grows
+as I -> 0 near the angle atan(mu_s), e.g. about 1 % at 19.2 degrees on 60 cells).
 
 Discretisation: finite volumes on ``cells`` equal cells with faces at y = 0 and y = H, u at the
 cell centres, tau at the faces (base face from the slip law over half a cell). The source
 g sin(theta) and the stress divergence are exact per cell, so the steady discrete stress is the
 exact tau = phi rho g sin(theta) (H - y) at every face and the steady face shear rate is exactly
-the Bagnold one; the velocity error comes only from summing the face shear rates, and is
-O(dy^(3/2)), set by the (H - y)^(1/2) singularity of the shear rate at the surface.
+the continuous one (Bagnold's, up to the regularisation); the velocity error comes only from
+summing the face shear rates, and is O(dy^(3/2)), set by the (H - y)^(1/2) singularity of the
+shear rate at the surface.
 
-Time stepping: the viscous term is stiff (rates up to mu P / (eps phi rho dy^2)), so the system
-is integrated implicitly with a variable-order BDF method and the analytic tridiagonal
-Jacobian (the tangent d tau / d gammadot, never the secant viscosity).
+Time stepping: the viscous term is stiff (rates up to mu P / (eps phi rho dy^2)), so it is
+always treated implicitly with the analytic tridiagonal Jacobian (the tangent d tau / d gammadot,
+never the secant viscosity): :func:`integrate` (momentum alone, fixed d_mix) uses SciPy's
+variable-order BDF; coupled to segregation (:mod:`.coupled`) the continuum solver's TR-BDF2.
 
 Linear relaxation (used to check the solver and to estimate the relaxation time in auto mode):
 around the steady state of a uniform d_mix, perturbations obey dv/dt = d/dy(nu dv/dy) with
@@ -57,6 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.integrate import solve_ivp
+from scipy.linalg import eigvals_banded
 from scipy.optimize import brentq
 from scipy.special import jv
 
@@ -76,6 +81,7 @@ __all__ = [
     "relaxation_rate",
     "bagnold_velocity",
 ]
+
 
 def dmu_dI(rheology: JopRheology, inertial):
     """Derivative d mu / d I of the Jop et al. law."""
@@ -299,6 +305,18 @@ class LayerMomentum:
             if np.max(np.abs(miss) / target) < 1e-13:
                 break
         return np.cumsum(gd * self.face_spacing)
+
+    def relaxation_rate(self, d_mix=1.0) -> float:
+        """Slowest decay rate of small perturbations of the steady flow, on this grid.
+
+        The smallest eigenvalue of -J (J = :meth:`jacobian` at :meth:`steady_velocity`, symmetric
+        tridiagonal); it includes the slip length and a varying d_mix, and converges to
+        :func:`relaxation_rate` for no slip and uniform d_mix.
+        """
+        jac = self.jacobian(self.steady_velocity(d_mix), d_mix)
+        bands = np.vstack([np.append(0.0, jac.diagonal(1)), jac.diagonal()])
+        top = self.cells - 1
+        return float(-eigvals_banded(bands, select="i", select_range=(top, top))[0])
 
 
 class FlowRegimeWarning(UserWarning):
