@@ -9,7 +9,8 @@ then reports the median over repeats of
 
 and the peak resident memory of a fresh process reducing 100 and 1000 frames (it must be flat).
 
-Run: ``python benchmarks/bench_reduce.py`` (about 5 minutes on one core; ``--quick`` for a
+Speeds are frames per CPU second (robust on a shared machine). Run:
+``python benchmarks/bench_reduce.py`` (about 5 minutes on one idle core; ``--quick`` for a
 smaller run).
 """
 
@@ -67,13 +68,16 @@ def reduction(path: Path):
     return analysis
 
 
-def frames_per_second(func, n_frames: int, repeat: int) -> float:
-    times = []
+def frames_per_second(funcs: dict, n_frames: int, repeat: int) -> dict:
+    """Median frames per CPU second of each function; repeats interleaved so that load on a
+    shared machine hits all alike (CPU time, not wall time, for the same reason)."""
+    times = {name: [] for name in funcs}
     for _ in range(repeat):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return n_frames / statistics.median(times)
+        for name, func in funcs.items():
+            start = time.process_time()
+            func()
+            times[name].append(time.process_time() - start)
+    return {name: n_frames / statistics.median(values) for name, values in times.items()}
 
 
 def peak_memory(path: Path) -> float:
@@ -99,19 +103,18 @@ def main() -> None:
         args.frames, args.memory_frames = 20, [20, 200]
     with tempfile.TemporaryDirectory() as tmp:
         path = write_synthetic(Path(tmp) / "speed.dump", args.atoms, args.frames)
-        fps_plain = frames_per_second(lambda: plain(path, None), args.frames, args.repeat)
-        fps_cols = frames_per_second(lambda: plain(path, EXTRA), args.frames, args.repeat)
-        fps_reduce = frames_per_second(lambda: reduction(path), args.frames, args.repeat)
-        print(f"{args.atoms} grains, {args.frames} frames, median of {args.repeat}:")
-        print(f"  plain DumpReader iteration          {fps_plain:8.2f} frames/s")
-        print(f"  iteration with the reduced columns  {fps_cols:8.2f} frames/s")
-        print(f"  full reduction (ChuteProfiles)      {fps_reduce:8.2f} frames/s")
-        print(f"  binning overhead over reading the same columns: {fps_cols / fps_reduce - 1:+.1%}")
-        print(f"  reduction time / plain iteration time:          {fps_plain / fps_reduce:.2f}")
+        fps = frames_per_second({"plain": lambda: plain(path, None), "columns": lambda: plain(path, EXTRA),
+                                 "reduce": lambda: reduction(path)}, args.frames, args.repeat)
+        print(f"{args.atoms} grains, {args.frames} frames, median of {args.repeat} (frames per CPU second):")
+        print(f"  plain DumpReader iteration          {fps['plain']:8.2f}")
+        print(f"  iteration with the reduced columns  {fps['columns']:8.2f}")
+        print(f"  full reduction (ChuteProfiles)      {fps['reduce']:8.2f}")
+        print(f"  binning overhead over reading the same columns: {fps['columns'] / fps['reduce'] - 1:+.1%}")
+        print(f"  reduction time / plain iteration time:          {fps['plain'] / fps['reduce']:.2f}")
         path.unlink()
         for n in args.memory_frames:
             mem_path = write_synthetic(Path(tmp) / f"mem{n}.dump", args.atoms, n)
-            print(f"  peak RSS reducing {n:5d} frames: {peak_memory(mem_path):8.1f} MiB")
+            print(f"  peak RSS reducing {n:5d} frames: {peak_memory(mem_path):8.1f} MiB", flush=True)
             mem_path.unlink()
 
 
