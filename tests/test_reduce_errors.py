@@ -72,6 +72,14 @@ def test_missing_dump_and_metadata(run, tmp_path):
         reduce_run(tmp_path / "nowhere")
 
 
+def test_metadata_counts_must_match_the_dump(run):
+    meta = json.loads((run / "metadata.json").read_text())
+    meta["counts"]["2"] += 1
+    (run / "metadata.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="grains of type 2, metadata.json 'counts' says"):
+        reduce_run(run)
+
+
 def test_metadata_lacking_a_key(run):
     meta = json.loads((run / "metadata.json").read_text())
     del meta["base_top"]

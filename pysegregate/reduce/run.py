@@ -142,6 +142,11 @@ def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mappi
     types = read_types(paths[0], n_atoms, columns)
     if not np.isin(types, (1, 2)).all():
         raise ValueError(f"dump file {paths[0]} holds atom types {sorted(set(types.tolist()) - {1, 2})}: only flowing grains (types 1 small, 2 large) may be dumped")
+    counts = {"n_small": int(np.sum(types == 1)), "n_large": int(np.sum(types == 2))}
+    listed = meta.get("counts", {})
+    for kind, key in (("1", "n_small"), ("2", "n_large")):
+        if kind in listed and int(listed[kind]) != counts[key]:
+            raise ValueError(f"dump file {paths[0]} holds {counts[key]} grains of type {kind}, metadata.json 'counts' says {listed[kind]}")
     one_file = len(paths) == 1
     reduce_one = functools.partial(_reduce_dump, large=types == 2, edges=edges, meta=meta, settings=settings,
                                    stress=stress, n_workers=n_workers if one_file else 1)
@@ -166,7 +171,7 @@ def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mappi
             break
     if not parts:
         raise DumpFileError(paths[0], 0, None, "no readable frame in the run")
-    return sums_dataset(parts), {"n_small": int(np.sum(types == 1)), "n_large": int(np.sum(types == 2))}, incomplete
+    return sums_dataset(parts), counts, incomplete
 
 
 def reduce_run(dem_dirs: str | Path | Sequence[str | Path], settings: Mapping | None = None, n_workers: int = 1) -> xr.Dataset:
