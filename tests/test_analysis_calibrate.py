@@ -48,13 +48,13 @@ def test_one_scene_is_recovered_fast_with_the_rheology_from_the_dem():
     tan = math.tan(math.radians(25.0))
     inertial = 0.069 * (tan - 0.342) / (0.557 - tan) * 1.3  # the DEM flows 30 % faster than the scene says
     ds = dem_like(seed=1, inertial=inertial, I0=0.069 * 1.3)
-    begin = time.perf_counter()
+    begin, cpu = time.perf_counter(), time.process_time()
     fit = calibrate([ds], start(cells=100))
-    elapsed = time.perf_counter() - begin
-    print(f"\none-scene calibration: {elapsed:.2f} s, {fit.info['n_forward_solves']} forward solves")
-    assert elapsed < 10.0
+    elapsed, cpu = time.perf_counter() - begin, time.process_time() - cpu
+    print(f"\none-scene calibration: {elapsed:.2f} s wall, {cpu:.2f} s CPU, {fit.info['n_forward_solves']} forward solves")
+    assert cpu < 10.0  # CPU time: the machine is shared
     assert fit.closures["rheology"]["I0"] == pytest.approx(0.069 * 1.3, rel=1e-12)
-    assert "inertial number" in fit.info["rheology_source"]
+    assert "inertial_number (DEM stresses)" in fit.info["rheology_source"]
     for name, se, value in zip(fit.names, fit.standard_errors, fit.values):
         assert abs(value - TRUE[name.split(".")[1]]) < 3 * se
         assert 1e-4 < se / value < 0.05
