@@ -111,3 +111,11 @@ def test_cli_writes_metrics_json(tmp_path):
     m = json.loads(out.read_text())
     assert m["rms_y_com_L"] == pytest.approx(0.5) and m["scene"]["size_ratio"] == 1.5
     assert main(["compare", str(tmp_path / "fields.nc"), str(tmp_path / "nope.nc"), "-o", str(out)]) == 1
+
+
+def test_coarse_prediction_output_is_interpolated_for_every_metric():
+    dem, model = pair(dL=0.0, dS=0.0, df=0.0)
+    coarse = model.isel(time=slice(None, None, 25))  # t = 0, 50, 100, 150, 200: the ramp's corners
+    m = compare(dem, coarse)
+    assert m["rms_y_com_L"] == pytest.approx(0.0, abs=1e-12)
+    assert m["t90"]["model"] == pytest.approx(90.0)

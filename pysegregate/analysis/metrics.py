@@ -91,8 +91,9 @@ def compare(
     dict
         JSON-ready metrics: ``rms_y_com_L``, ``rms_y_com_S`` (d, over time), ``rms_f_L_bulk``
         (per DEM output time, and ``rms_f_L_bulk_overall``), ``steady_y_com_L``/``_S`` (DEM,
-        model, model - DEM), ``t90`` (DEM, model, model/DEM) of the segregation
-        y_com_L - y_com_S, plus the window and the scenes compared.
+        model, model - DEM), ``t90`` (DEM, model, model/DEM): the time at which the segregation
+        y_com_L - y_com_S has covered ``level`` of its change from the window's first time to
+        its steady value; plus the window and the scenes compared.
     """
     check_fields(dem, "DEM fields")
     check_fields(model, "prediction")
@@ -114,11 +115,12 @@ def compare(
         "rms_f_L_bulk_overall": _rms(df[np.isfinite(df)]),
     }
 
-    # Steady values and segregation times: each series on its own output times.
+    # Steady values and segregation times: each series on its own output times (the model's on
+    # the DEM times if it has fewer of its own in the window).
     native = model.isel(time=np.flatnonzero(
         (model["time"].values >= time[0]) & (model["time"].values <= time[-1])
     ))
-    series = {"dem": d, "model": native}
+    series = {"dem": d, "model": native if native["time"].size >= time.size else m}
     for species in ("L", "S"):
         name = f"y_com_{species}"
         values = {k: steady_value(s["time"].values, s[name].values, steady_fraction) for k, s in series.items()}
