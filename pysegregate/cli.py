@@ -17,6 +17,7 @@ from pysegregate.scene import SceneError
 # Modules providing subcommands, in the order of the pipeline.
 COMMAND_MODULES = (
     "pysegregate.commands",
+    "pysegregate.dem.cli",
     "pysegregate.reduce.cli",
     "pysegregate.continuum.cli",
     "pysegregate.analysis.cli",

@@ -170,6 +170,7 @@ def validate_scene(scene: Mapping) -> dict:
 def _import_stage_checks() -> None:
     # Stage packages register their cross-field checks on import.
     import pysegregate.continuum  # noqa: F401
+    import pysegregate.dem  # noqa: F401
 
 
 def load_scene(source: str | Path | Mapping) -> dict:

@@ -1,0 +1,329 @@
+"""Running the DEM of one scene in a run folder, with checkpoints, resume and metadata.
+
+Layout of a run folder (``pysegregate dem scene.yaml -o results/<scene-id>/dem/``):
+
+=====================  ==========================================================================
+``scene.yaml``         the complete scene of the run (a different scene in the same folder is refused)
+``bed.data``           the rough base and the loose fill (LAMMPS data file)
+``in.chute``           rendered input: settle, tilt, flow (``lmp -in in.chute`` runs it by hand)
+``in.model``           contact model and integration (re-issued after every ``read_restart``)
+``in.flow``            dumps, checkpoints, the flow run
+``in.resume``          rendered when a run is continued from a checkpoint
+``settled.restart``    the bed at the end of settling
+``settle.json``        settling result, particle numbers, base top, settled layer height
+``checkpoints/``       ``restart.<step>`` every ``dem.checkpoint_interval``
+``dumps/``             ``dump.<step>.lammpstrj``, one frame per file, flowing grains sorted by id
+``log.*.lammps``       LAMMPS logs; ``dem.log`` the progress log
+``metadata.json``      written last, when the run is complete (the reduction stage reads it)
+=====================  ==========================================================================
+
+Running the same command again resumes from the newest readable checkpoint; settling, which
+precedes the first checkpoint, is redone from the start if it was interrupted.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import logging
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pysegregate.dem import inputs
+from pysegregate.dem.bed import BASE, LARGE, SMALL, build_bed
+from pysegregate.dem.contact import hooke_restitution, pair_masses, damping_rate
+from pysegregate.dem.driver import execute, working_directory
+from pysegregate.dem.engine import LammpsError, mpiexec, open_lammps, world_rank
+from pysegregate.io import read_yaml, write_json, write_yaml
+from pysegregate.scene import SceneError, dump_scene, load_scene, section_schema
+
+__all__ = ["run_dem", "dem_preset", "apply_preset", "latest_checkpoint", "read_metadata"]
+
+log = logging.getLogger("pysegregate.dem")
+
+METADATA = "metadata.json"
+SETTLE = "settle.json"
+SESSIONS = "sessions.json"
+ERROR = "error.json"
+SCENE = "scene.yaml"
+
+
+def dem_preset(name: str) -> dict:
+    """The ``dem`` settings of a named preset (``x-presets`` in ``dem.schema.yaml``)."""
+    presets = section_schema("dem")["x-presets"]
+    if name not in presets:
+        raise SceneError(f"unknown DEM preset {name!r} (allowed: {sorted(presets)})")
+    return copy.deepcopy(presets[name])
+
+
+def _merge(base: dict, top: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in top.items():
+        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def apply_preset(scene: dict, name: str) -> dict:
+    """``scene`` with the preset's ``dem`` settings below the scene's own (scene values win)."""
+    scene = copy.deepcopy(dict(scene))
+    preset = dem_preset(name)
+    scene["dem"] = _merge(preset, scene.get("dem", {}))
+    return scene
+
+
+def _dem_checks(scene: dict) -> None:
+    initial = scene["mixture"]["initial"]
+    if not isinstance(initial, str):
+        raise SceneError(f"'mixture.initial' = {initial!r}: the DEM needs one of ['lnb', 'snb', 'mixed']")
+
+
+def _checkpoint_step(path: Path) -> int | None:
+    """Time step stored in a restart file, or None if LAMMPS cannot read it."""
+    lmp = open_lammps(None)
+    try:
+        lmp.command(f"read_restart {path}")
+        return int(lmp.get_thermo("step"))
+    except Exception:  # the lammps module raises plain Exception
+        return None
+    finally:
+        lmp.close()
+
+
+def latest_checkpoint(outdir: str | Path) -> Path | None:
+    """Newest readable checkpoint of a run folder (unreadable newer ones are deleted)."""
+    found = sorted(
+        Path(outdir, inputs.CHECKPOINT_DIR).glob("restart.*"), key=lambda p: int(p.suffix[1:]), reverse=True
+    )
+    for path in found:
+        if _checkpoint_step(path) == int(path.suffix[1:]):
+            return path
+        log.warning("checkpoint %s is unreadable (interrupted while written?); removing it", path)
+        path.unlink()
+    return None
+
+
+def _dump_step(path: Path) -> int:
+    return int(path.name.split(".")[1])
+
+
+def _settle_hook(scene: dict, outdir: Path):
+    """``on_run`` callback: after the settling run, check it and record the bed in settle.json."""
+
+    def hook(lmp, command: str) -> None:
+        if "upto" in command:
+            return
+        step = int(lmp.get_thermo("step"))
+        ke = float(lmp.extract_variable("ke_per"))
+        types = np.ctypeslib.as_array(lmp.gather_atoms("type", 0, 1))
+        z = np.ctypeslib.as_array(lmp.gather_atoms("x", 1, 3)).reshape(-1, 3)[:, 2]
+        radius = np.ctypeslib.as_array(lmp.gather_atoms("radius", 1, 1))
+        settle = scene["dem"]["settle"]
+        if not lmp.extract_variable("settled"):
+            raise RuntimeError(
+                f"the bed did not settle within dem.settle.max_time = {settle['max_time']} sqrt(d/g): "
+                f"kinetic energy per grain {ke:.3g} > dem.settle.ke_threshold = {settle['ke_threshold']} m g d"
+            )
+        flowing = types != BASE
+        base_top = float(np.max(z[~flowing] + radius[~flowing]))
+        volume = radius[flowing] ** 3
+        mean_height = float(np.sum(volume * z[flowing]) / np.sum(volume)) - base_top
+        record = {
+            "settled": True,
+            "settle_steps": step,
+            "settle_time": step * scene["dem"]["dt"],
+            "ke_per_grain": ke,
+            "counts": {str(t): int(np.sum(types == t)) for t in (SMALL, LARGE, BASE)},
+            "base_top": base_top,
+            "layer_height": 2 * mean_height,
+            "layer_height_definition": "twice the volume-weighted mean height of the grain centres above base_top",
+        }
+        if world_rank() == 0:
+            write_json(record, outdir / SETTLE)
+
+    return hook
+
+
+def _session(outdir: Path, script: str) -> None:
+    """Execute ``script`` in ``outdir`` on this process (one rank of an MPI job, or serial)."""
+    scene = load_scene(outdir / SCENE)
+    rank = world_rank()
+    log_name = f"log.{Path(script).suffix[1:]}.lammps"
+    dt = scene["dem"]["dt"]
+    with working_directory(outdir):
+        lmp = open_lammps(log_name)
+        try:
+            execute(
+                lmp,
+                script,
+                inputs.steps(scene, scene["dem"]["progress_interval"]),
+                dt,
+                log_path=outdir / log_name,
+                on_run=_settle_hook(scene, outdir),
+                report=rank == 0,
+            )
+        finally:
+            lmp.close()
+
+
+def _run_session(outdir: Path, script: str, ranks: int) -> None:
+    """Run one session serially in this process or under ``mpiexec -n ranks``."""
+    if ranks == 1:
+        _session(outdir, script)
+        return
+    (outdir / ERROR).unlink(missing_ok=True)
+    cmd = [mpiexec(), "-n", str(ranks), sys.executable, "-m", "pysegregate.dem.worker", str(outdir), script]
+    result = subprocess.run(cmd)
+    if result.returncode != 0:
+        error = outdir / ERROR
+        if error.is_file():
+            info = json.loads(error.read_text())
+            raise (LammpsError(info["message"], info.get("log")) if info["kind"] == "lammps" else RuntimeError(info["message"]))
+        raise RuntimeError(f"MPI run {' '.join(cmd)} failed with exit status {result.returncode}")
+
+
+def _contact_record(scene: dict) -> dict:
+    contact = scene["dem"]["contact"]
+    masses = pair_masses(scene["mixture"]["size_ratio"])
+    if contact["model"] == "granular":
+        restitution = {pair: contact["restitution"] for pair in masses}
+    else:
+        gamma = damping_rate(contact["kn"], masses["small-small"], contact["restitution"])
+        restitution = {pair: hooke_restitution(contact["kn"], gamma, m) for pair, m in masses.items()}
+    return {**contact, "restitution_per_pair": restitution}
+
+
+def _metadata(scene: dict, outdir: Path) -> dict:
+    settle = json.loads((outdir / SETTLE).read_text())
+    flow_steps = inputs.steps(scene, scene["dem"]["run_time"])
+    dumps = sorted(
+        (p for p in (outdir / inputs.DUMP_DIR).glob("dump.*.lammpstrj") if _dump_step(p) <= flow_steps),
+        key=_dump_step,
+    )
+    sessions = json.loads((outdir / SESSIONS).read_text())
+    lmp = open_lammps(None)
+    version = lmp.version()
+    lmp.close()
+    r = scene["mixture"]["size_ratio"]
+    n_flowing = settle["counts"]["1"] + settle["counts"]["2"]
+    wall = sum(s["wall_seconds"] for s in sessions)
+    total_steps = settle["settle_steps"] + sum(s["end_step"] - s["start_step"] for s in sessions)
+    return {
+        "scene": scene,
+        "dump_files": [str(p.relative_to(outdir)) for p in dumps],
+        "dump_columns": inputs.BASE_COLUMNS + (inputs.STRESS_COLUMNS if scene["dem"]["stress"] else []),
+        "base_top": settle["base_top"],
+        "tilt_step": 0,
+        "dt": scene["dem"]["dt"],
+        "diameters": {"1": 1.0, "2": r, "3": scene["dem"]["base_diameter"]},
+        "counts": settle["counts"],
+        "f_large_actual": settle["counts"]["2"] * r**3 / (settle["counts"]["2"] * r**3 + settle["counts"]["1"]),
+        "layer_height": settle["layer_height"],
+        "layer_height_target": inputs.dem_layer_height(scene),
+        "settle": settle,
+        "flow_start": scene["dem"]["start"],
+        "contact": _contact_record(scene),
+        "lammps_version": version,
+        "timings": {
+            "sessions": sessions,
+            "wall_seconds": wall,
+            "settle_steps": settle["settle_steps"],
+            "atom_steps_per_second": n_flowing * total_steps / wall,
+        },
+    }
+
+
+def read_metadata(outdir: str | Path) -> dict:
+    """The ``metadata.json`` of a finished run folder."""
+    path = Path(outdir) / METADATA
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist (the DEM run is not complete)")
+    return json.loads(path.read_text())
+
+
+def _prepare(scene: dict, outdir: Path) -> tuple[str, int]:
+    """Write the inputs of a fresh run or of a resume; return the script and its start step."""
+    checkpoint = latest_checkpoint(outdir) if (outdir / SETTLE).is_file() else None
+    if checkpoint is not None:
+        log.info("resuming from %s", checkpoint)
+        inputs.write_resume_input(scene, outdir, str(checkpoint.relative_to(outdir)))
+        return "in.resume", int(checkpoint.suffix[1:])
+    for stale in (outdir / inputs.DUMP_DIR).glob("dump.*"):
+        stale.unlink()
+    d = scene["dem"]
+    bed = build_bed(
+        d["box"]["x"], d["box"]["y"], inputs.dem_layer_height(scene), d["fill_phi"],
+        scene["mixture"]["size_ratio"], scene["mixture"]["f_large"], scene["mixture"]["initial"],
+        d["base_diameter"], d["seed"],
+    )
+    inputs.write_inputs(scene, bed, outdir)
+    (outdir / SETTLE).unlink(missing_ok=True)
+    write_json([], outdir / SESSIONS)
+    return "in.chute", 0
+
+
+def run_dem(scene, outdir: str | Path, *, preset: str | None = None, ranks: int | None = None) -> dict:
+    """Run (or resume, or find complete) the DEM of one scene in ``outdir``.
+
+    Parameters
+    ----------
+    scene : path or mapping
+        Scene YAML file or scene.
+    outdir : path
+        Run folder (created).
+    preset : str, optional
+        Name of a ``dem`` preset (``x-presets`` of the DEM schema) under the scene's own settings.
+    ranks : int, optional
+        MPI ranks; overrides ``dem.ranks``.
+
+    Returns
+    -------
+    dict
+        The metadata written to ``outdir/metadata.json``.
+
+    Raises
+    ------
+    SceneError
+        Invalid scene (before LAMMPS starts), or a different scene already in ``outdir``.
+    LammpsError
+        LAMMPS stopped with an error (message and log path).
+    """
+    raw = read_yaml(scene) if not isinstance(scene, dict) else scene
+    if preset is not None:
+        raw = apply_preset(raw or {}, preset)
+    scene = load_scene(raw or {})
+    _dem_checks(scene)
+    outdir = Path(outdir).resolve()
+    outdir.mkdir(parents=True, exist_ok=True)
+    if (outdir / SCENE).is_file() and load_scene(outdir / SCENE) != scene:
+        raise SceneError(f"{outdir} holds the DEM run of a different scene ({outdir / SCENE}); use another folder")
+    if (outdir / METADATA).is_file():
+        log.info("%s: DEM run already complete", outdir)
+        return read_metadata(outdir)
+    write_yaml(scene, outdir / SCENE)
+    handler = logging.FileHandler(outdir / "dem.log")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    log.addHandler(handler)
+    try:
+        script, start_step = _prepare(scene, outdir)
+        started = time.perf_counter()
+        _run_session(outdir, script, ranks or scene["dem"]["ranks"])
+        sessions = json.loads((outdir / SESSIONS).read_text())
+        sessions.append({
+            "script": script,
+            "start_step": start_step,
+            "end_step": inputs.steps(scene, scene["dem"]["run_time"]),
+            "wall_seconds": time.perf_counter() - started,
+            "ranks": ranks or scene["dem"]["ranks"],
+        })
+        write_json(sessions, outdir / SESSIONS)
+        metadata = _metadata(scene, outdir)
+        write_json(metadata, outdir / METADATA)
+        log.info("%s: DEM run complete (%d dump frames)", outdir, len(metadata["dump_files"]))
+        return metadata
+    finally:
+        log.removeHandler(handler)
+        handler.close()

@@ -1,0 +1,41 @@
+"""One MPI rank of a DEM session: ``mpiexec -n N python -m pysegregate.dem.worker OUTDIR SCRIPT``.
+
+Started by :func:`pysegregate.dem.run_dem` when a run uses more than one rank. Every rank drives
+its part of the same LAMMPS instance; rank 0 logs progress and, on failure, writes ``error.json``
+for the parent process.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+from pysegregate.dem.engine import LammpsError, world_rank
+from pysegregate.dem.runner import ERROR, _session
+from pysegregate.io import write_json
+
+
+def main(argv: list[str]) -> int:
+    """Run the session given by ``argv = [outdir, script]``; return the exit status."""
+    outdir, script = Path(argv[0]).resolve(), argv[1]
+    rank = world_rank()
+    if rank == 0:
+        logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+        handler = logging.FileHandler(outdir / "dem.log")
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        logging.getLogger("pysegregate.dem").addHandler(handler)
+    try:
+        _session(outdir, script)
+    except (LammpsError, RuntimeError) as exc:
+        if rank == 0:
+            kind = "lammps" if isinstance(exc, LammpsError) else "runtime"
+            message = exc.lammps_message if isinstance(exc, LammpsError) else str(exc)
+            log = str(exc.log_path) if isinstance(exc, LammpsError) else None
+            write_json({"kind": kind, "message": message, "log": log}, outdir / ERROR)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
