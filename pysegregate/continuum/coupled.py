@@ -60,6 +60,7 @@ from pysegregate.continuum.momentum import (
     warn_if_not_flowing,
 )
 from pysegregate.continuum.timestep import integrate
+from pysegregate.scene import section_schema
 
 __all__ = [
     "AUTO_SLOPE",
@@ -212,9 +213,15 @@ def _operator(scene: dict, grid: Grid) -> SegregationOperator:
     return SegregationOperator(grid, segregation_closure(scene), diffusion_closure(scene))
 
 
+def _transient_parameters(scene: dict) -> dict:
+    """The scene's transient-momentum parameters, schema defaults for those it does not set."""
+    props = section_schema("momentum")["x-models"]["transient"]["properties"]
+    return {**{k: v["default"] for k, v in props.items()}, **scene["momentum"]}
+
+
 def momentum_from_scene(scene: dict) -> LayerMomentum:
-    """The momentum operator of a validated scene (``momentum`` transient or auto parameters)."""
-    flow, mom, mix = scene["flow"], scene["momentum"], scene["mixture"]
+    """The momentum operator of a validated scene (defaults if ``momentum`` is quasi-steady)."""
+    flow, mom, mix = scene["flow"], _transient_parameters(scene), scene["mixture"]
     rheology = JopRheology.from_scene(scene)
     slip_length = 0.0
     if mom["slip_velocity"] > 0:
@@ -231,7 +238,7 @@ def momentum_from_scene(scene: dict) -> LayerMomentum:
 
 def build_coupled(scene: dict) -> tuple[Grid, CoupledSystem, np.ndarray]:
     """Grid, coupled system and interleaved initial state of a validated transient scene."""
-    mom, mix = scene["momentum"], scene["mixture"]
+    mom, mix = _transient_parameters(scene), scene["mixture"]
     grid = Grid(scene["flow"]["height"], scene["continuum"]["cells"])
     f0 = initial_profile(grid, mix["initial"], mix["f_large"])
     if mom["initial_velocity"] == "rest":
