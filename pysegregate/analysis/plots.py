@@ -70,8 +70,7 @@ def profile_figure(
     shown = _pick_times(dem, times, n_times)
     colours = [f"C{i % 10}" for i in range(shown.size)]
     for t, colour in zip(shown, colours):
-        ax.plot(dem["f_L"].sel(time=t).values, dem["y"].values, ls="none", marker="o", mfc="none",
-                color=colour, label=f"t = {t:.4g}")
+        ax.plot(dem["f_L"].sel(time=t).values, dem["y"].values, ls="none", marker="o", mfc="none", color=colour)
         for style, (label, model) in zip(LINESTYLES, models.items()):
             m = on_grid(model, np.array([t]))
             ax.plot(m["f_L"].values[0], model["y"].values, ls=style, color=colour)
