@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from pysegregate.continuum.discretisation import BOUND_TOL
+
 H = 30.0
 Q = 0.01  # percolation speed of the constant model, sqrt(g d)
 
@@ -29,7 +31,7 @@ def assert_physical(ds, f_large):
     """Bounds, conservation and finiteness at every output time."""
     f = ds.f_L.values
     assert np.all(np.isfinite(f))
-    assert f.min() >= 0.0 and f.max() <= 1.0, (f.min(), f.max())
+    assert f.min() >= -BOUND_TOL and f.max() <= 1.0 + BOUND_TOL, (f.min(), f.max())
     np.testing.assert_allclose(f.mean(axis=1), f_large, rtol=0, atol=1e-12)  # round-off
     assert np.all(np.isfinite(ds.y_com_L.values)) and np.all(np.isfinite(ds.y_com_S.values))
     # the two centres of mass average to the layer's (H / 2), weighted by the volume fractions

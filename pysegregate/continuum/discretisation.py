@@ -13,7 +13,8 @@ base and surface fluxes are exactly zero, so v_seg is never needed where it dive
 * Large grains rise from the cell below, small grains sink from the cell above: the segregation
   flux is increasing in f^- and decreasing in f^+ (monotone, Gray-Thornton splitting), and it
   vanishes when the cell below has no large or the cell above no small grains. With the limiter
-  this keeps 0 <= f <= 1 (a cell at 1 has zero slope, so nothing enters it), without clipping.
+  this keeps 0 <= f <= 1 (a cell at 1 has zero slope, so nothing enters it), without clipping;
+  the time integrator rejects any step that leaves [-BOUND_TOL, 1 + BOUND_TOL] (round-off).
 * w_i and D_i are the closures at the face composition (f_i + f_{i+1}) / 2 and the flow state.
 * Second order on smooth solutions (first order only at extrema, where the limiter acts).
 * Conservative: dy * sum_j df_j/dt = 0 to round-off; the Jacobian's columns sum to zero, so each
@@ -31,10 +32,13 @@ import numpy as np
 from pysegregate.continuum.flow import FlowState
 from pysegregate.continuum.grid import Grid
 
-__all__ = ["SegregationOperator", "SegregationSystem", "BANDS"]
+__all__ = ["SegregationOperator", "SegregationSystem", "BANDS", "BOUND_TOL"]
 
 BANDS = (2, 2)
 """Lower and upper bandwidths of :meth:`SegregationOperator.jacobian`."""
+
+BOUND_TOL = 1e-12
+"""Round-off allowance of the bounds 0 <= f <= 1 (see :meth:`SegregationSystem.check`)."""
 
 
 def _van_leer(f: np.ndarray):
@@ -169,5 +173,10 @@ class SegregationSystem:
 
     @staticmethod
     def check(f: np.ndarray) -> bool:
-        """True if 0 <= f <= 1 everywhere (a step that breaks this is rejected, never clipped)."""
-        return bool(f.min() >= 0.0 and f.max() <= 1.0)
+        """True if -BOUND_TOL <= f <= 1 + BOUND_TOL everywhere.
+
+        The time integrator rejects (and shortens) a step that breaks this; nothing is clipped.
+        The allowance admits only the round-off of the banded solves: where the exact solution is
+        0 to within 1e-20 or so (the far side of a step profile), a solve returns +-1e-20.
+        """
+        return bool(f.min() >= -BOUND_TOL and f.max() <= 1.0 + BOUND_TOL)

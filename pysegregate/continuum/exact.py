@@ -27,7 +27,7 @@ import functools
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.special import roots_legendre
+from scipy.special import expit, roots_legendre
 
 __all__ = [
     "steady_logistic",
@@ -54,11 +54,17 @@ def _steady_coefficients(pe: float, f_mean: float):
     return 1.0 - b, b
 
 
+def _log_expm1(x: float) -> float:
+    """ln(e^x - 1) for x > 0, without overflow."""
+    return x + np.log(-np.expm1(-x))
+
+
 @_underflow_to_zero
 def steady_logistic(z, pe: float, f_mean: float) -> np.ndarray:
-    """Steady large fraction of the constant model at heights ``z = y / H``."""
-    a, b = _steady_coefficients(pe, f_mean)
-    return 1.0 / (1.0 + (a / b) * np.exp(-pe * np.asarray(z, dtype=float)))
+    """Steady large fraction of the constant model at heights ``z = y / H`` (any Pe > 0)."""
+    log_b = _log_expm1(pe * f_mean) - _log_expm1(pe)
+    log_a_over_b = np.log(-np.expm1(log_b)) - log_b
+    return expit(pe * np.asarray(z, dtype=float) - log_a_over_b)
 
 
 def _sine_integral(kappa: float, n: np.ndarray, z1: float, z2: float) -> np.ndarray:

@@ -42,6 +42,7 @@ W_0 = -((1.0 - GAMMA) ** 2) / (GAMMA * (2.0 - GAMMA))
 ERR = (-3.0 * GAMMA**2 + 4.0 * GAMMA - 2.0) / (6.0 * (2.0 - GAMMA))
 NEWTON_TOL = 0.03
 NEWTON_MAXITER = 8
+POLISH_TOL = 1e-9  # Newton tolerance for a stage solution that fails the system's check
 _GBTRF, _GBTRS = lapack.dgbtrf, lapack.dgbtrs
 
 
@@ -87,8 +88,11 @@ class _Newton:
         """M^{-1} b."""
         return _GBTRS(self.lu, self.lower, self.upper, b, self.piv)[0]
 
-    def solve(self, c, guess, dh, scale):
-        """Return x with x - dh R(x) = c, or None if the iteration does not contract."""
+    def solve(self, c, guess, dh, scale, tol=NEWTON_TOL):
+        """Return x with x - dh R(x) = c, or None if the iteration does not contract.
+
+        Converged when the estimated remaining error (scaled by ``scale``) is below ``tol``.
+        """
         x = guess
         previous = None
         for _ in range(NEWTON_MAXITER):
@@ -105,9 +109,9 @@ class _Newton:
                 if rate >= 0.9:
                     return None
                 # estimated distance to the solution after this update
-                if size * rate / (1.0 - rate) < NEWTON_TOL:
+                if size * rate / (1.0 - rate) < tol:
                     return x
-            if size < NEWTON_TOL * NEWTON_TOL:
+            if size < tol * tol:
                 return x
             previous = size
         return None
@@ -184,6 +188,10 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
             zg = (yg - y) / dh - z0
             rhs_1 = W_G * yg + W_0 * y
             y1 = newton.solve(rhs_1, yg + (1.0 - GAMMA) * h * zg, dh, scale)
+            if y1 is not None and not system.check(y1):
+                # the Newton error alone may cross a bound the exact stage solution keeps
+                polished = newton.solve(rhs_1, y1, dh, scale, POLISH_TOL)
+                y1 = y1 if polished is None else polished
         if y1 is None:
             stats["newton_failures"] += 1
             h *= 0.25
