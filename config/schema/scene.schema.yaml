@@ -197,7 +197,9 @@ properties:
         items: {type: number, minimum: 0}
         default: null
       rtol:
-        description: Relative tolerance of the time integration error control.
+        description: >
+          Relative tolerance of the time integration error control (local error of every cell,
+          max norm, TR-BDF2 embedded estimate).
         type: number
         exclusiveMinimum: 0
         maximum: 0.1
@@ -210,8 +212,11 @@ properties:
         default: 1.0e-6
       stop_at_steady:
         description: >
-          Stop early once max |df_L/dt| * t_seg falls below steady_tol (t_seg = H / max v_seg); the
-          output then ends at the first output time after that.
+          Stop early once max over cells of |df_L/dt| * t_ref falls below steady_tol, with
+          t_ref = 1 / max(w / H, D / H^2) over the interior faces at the initial composition
+          (w = v_seg / (1 - f_L) the segregation mobility, D the diffusivity: the faster of the
+          segregation and diffusion times). The output then ends at the first output time at or
+          after that moment (attribute steady_time).
         type: boolean
         default: false
       steady_tol:
