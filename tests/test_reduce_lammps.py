@@ -5,14 +5,13 @@ under gravity tilted by 25 degrees, with a shrink-wrapped z boundary and the DEM
 format (one file per frame, sorted by id, stress/atom columns, %.8g).
 """
 
-import ctypes
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from pysegregate.dem.engine import open_lammps
 from pysegregate.reduce import reduce_run
 
 DT, STEPS, EVERY = 5e-4, 30000, 3000
@@ -45,10 +44,7 @@ run {STEPS}
 
 
 def run_lammps(folder: Path) -> None:
-    ctypes.CDLL(str(Path(sys.prefix) / "lib" / "libmpi.so.12"), mode=ctypes.RTLD_GLOBAL)  # the mpich wheel's MPI
-    import lammps
-
-    lmp = lammps.lammps(cmdargs=["-log", str(folder / "log.lammps"), "-screen", "none", "-nocite"])
+    lmp = open_lammps(folder / "log.lammps")
     try:
         lmp.command(f"shell cd {folder}")
         lmp.commands_string(SCRIPT)
