@@ -1,18 +1,26 @@
 # pysegregate workflow: one chain per scene of the sweep,
-#   scene file -> DEM -> reduce -> calibrate -> solve -> compare -> figures,
-# and a summary of the sweep. Outputs go to results/<scene-id>/, logs to results/<scene-id>/logs/.
-# Run:  snakemake --cores 2                     (the default config, config/config.yaml)
-#       snakemake --cores 2 --configfile config/paper.yaml --profile profiles/slurm
-# See README.md for the tour.
+#   scene file -> DEM -> reduce -> calibrate -> solve -> compare, figures
+# and a summary of the sweep (table + figure). Outputs go to results/<scene-id>/, each job's log
+# to results/<scene-id>/logs/<rule>.log. See README.md for the tour.
+#   snakemake --cores 2                                   the default config (config/config.yaml)
+#   snakemake --configfile config/paper.yaml --profile profiles/slurm     the paper, on SLURM
+
 
 configfile: "config/config.yaml"
 
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/scene.smk"
+include: "workflow/rules/dem.smk"
+include: "workflow/rules/reduce.smk"
+include: "workflow/rules/calibrate.smk"
+include: "workflow/rules/model.smk"
+include: "workflow/rules/analysis.smk"
 
 
 rule all:
     input:
-        expand(rules.scene_file.output.scene, scene=SCENE_IDS),
+        rules.summary_table.output,
+        rules.summary_figure.output,
+        expand(rules.figures.output, scene=SCENE_IDS),
     default_target: True

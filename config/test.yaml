@@ -1,10 +1,25 @@
-# Tiny config for the workflow tests: the whole chain with seconds of DEM. Not physics.
+# Tiny config for the workflow tests: the whole chain with seconds of DEM (135 grains, r = 2,
+# soft contacts, 100 sqrt(d/g) of flow). It checks the plumbing, not the physics.
 sweep:
-  - size_ratios: [1.5]
+  - size_ratios: [2.0]
     initial: [lnb, mixed]
     f_large: [0.5]
     angles_deg: [25.0]
 scene:
-  flow: {height: 30.0}
+  flow: {height: 6.0}
+  dem:
+    box: {x: 6.0, y: 6.0}
+    contact: {model: granular, kn: 5000.0}
+    dt: 1.5e-3
+    settle: {max_time: 50.0, ke_threshold: 1.0e-4}
+    run_time: 100.0
+    dump_interval: 5.0
+    checkpoint_interval: 25.0
+    progress_interval: 25.0
+  continuum: {cells: 24}
+analysis:
+  window: {exclude_base: 1.0, exclude_surface: 1.0}
+  # f_L alone does not bound alpha0 in 100 sqrt(d/g) from LNB (too little segregation yet)
+  calibrate: {target: both}
 resources:
   dem_ranks: 1

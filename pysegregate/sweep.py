@@ -22,7 +22,8 @@ __all__ = ["scene_id", "build_scenes", "stage_settings", "STAGE_SECTIONS"]
 STAGE_SECTIONS = {
     "dem": ("mixture", "flow", "dem"),
     "reduce": ("reduce",),
-    "calibrate": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum"),
+    # calibration runs the continuum model, so it reads everything the model reads
+    "calibrate": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum", "continuum"),
     "solve": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum", "continuum"),
 }
 

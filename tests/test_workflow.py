@@ -182,14 +182,27 @@ def test_the_workflow_reports_a_bad_config_by_key(tmp_path):
 # ---------------------------------------------------------------------------------- dry runs
 
 
-def per_scene_jobs(n):
-    return {"scene_file": n}
+PER_SCENE = ("scene_file", "dem", "reduce", "calibrate", "model_scene", "solve", "compare", "figures")
+PER_SWEEP = ("summary_table", "summary_figure", "all")
 
 
 @pytest.mark.parametrize("configfile, scenes", [("config.yaml", 3), ("paper.yaml", 11), ("test.yaml", 2)])
 def test_dry_run_job_counts_per_rule(tmp_path, configfile, scenes):
     proc = snakemake(tmp_path, "-n", "--cores", "2", configfile=configfile)
-    assert job_counts(proc.stdout) == {**per_scene_jobs(scenes), "all": 1}
+    expected = {**{rule: scenes for rule in PER_SCENE}, **{rule: 1 for rule in PER_SWEEP}}
+    assert job_counts(proc.stdout) == expected
+
+
+def test_slurm_profile_gives_the_dem_its_mpi_ranks(tmp_path):
+    # The SLURM executor plugin is not installed here: the dry-run executor replaces it, and the
+    # profile's resources still apply.
+    proc = snakemake(tmp_path, "-n", "--profile", str(ROOT / "profiles" / "slurm"), "--executor", "dryrun",
+                     configfile="paper.yaml")
+    assert job_counts(proc.stdout)["dem"] == 11
+    dem_jobs = re.findall(r"rule dem:.*?resources: ([^\n]*)", proc.stdout, flags=re.S)
+    assert len(dem_jobs) == 11
+    for resources in dem_jobs:
+        assert "tasks=16" in resources and "runtime=2880" in resources and "slurm_partition=" in resources
 
 
 def test_lint_is_clean(tmp_path):

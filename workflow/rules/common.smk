@@ -1,5 +1,7 @@
 # Config validation and the scene table shared by every rule.
 
+import json
+import os
 import re
 
 from snakemake.utils import validate
@@ -18,9 +20,12 @@ wildcard_constraints:
     scene="|".join(map(re.escape, SCENE_IDS)),
 
 
-def settings(stage):
-    """Params function: the scene sections `stage` reads, so that editing them reruns it."""
-    return lambda wildcards: stage_settings(SCENES[wildcards.scene], stage)
+def sections(stage):
+    """Params function: the scene sections `stage` reads, so that editing them reruns it.
+
+    Given as JSON with sorted keys: reordering keys in the config is not a change.
+    """
+    return lambda wildcards: json.dumps(stage_settings(SCENES[wildcards.scene], stage), sort_keys=True)
 
 
 def cli_options(command):

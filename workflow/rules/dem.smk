@@ -1,0 +1,29 @@
+# LAMMPS chute DEM of each scene: settle, tilt, flow (pysegregate dem).
+#
+# Checkpoints: `pysegregate dem` keeps restart files in its run folder and resumes from the
+# newest one when run again. The rule therefore declares only the folder's metadata.json (written
+# last, when the run is complete) as its output, not the folder: when a DEM job is interrupted or
+# fails, Snakemake removes only its declared outputs, so the checkpoints survive, and the rerun
+# (rerun-incomplete, see profiles/default) continues from them. When the DEM settings have
+# changed, the folder holds the run of another scene; the rule then clears it and starts afresh.
+
+
+rule dem:
+    input:
+        scene=ancient(rules.scene_file.output.dem),
+    output:
+        metadata="results/{scene}/dem/metadata.json",
+    params:
+        sections=sections("dem"),
+        outdir=lambda wildcards, output: os.path.dirname(output.metadata),
+    threads: config["resources"]["dem_ranks"]
+    resources:
+        tasks=config["resources"]["dem_ranks"],
+    log:
+        "results/{scene}/logs/dem.log",
+    conda:
+        "../envs/pysegregate.yaml"
+    shell:
+        "(pysegregate validate {input.scene} | cmp -s - {params.outdir}/scene.yaml"
+        " || rm -rf {params.outdir};"
+        " pysegregate dem {input.scene} -o {params.outdir} --ranks {resources.tasks}) > {log} 2>&1"

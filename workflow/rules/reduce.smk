@@ -1,0 +1,20 @@
+# DEM dumps -> depth profiles f_L(time, y), phi, u_x, stresses, centres of mass (fields.nc).
+
+
+rule reduce:
+    input:
+        metadata=rules.dem.output.metadata,
+        settings=ancient(rules.scene_file.output.reduce),
+    output:
+        fields="results/{scene}/fields.nc",
+    params:
+        sections=sections("reduce"),
+        dem=lambda wildcards, input: os.path.dirname(input.metadata),
+    threads: 2
+    log:
+        "results/{scene}/logs/reduce.log",
+    conda:
+        "../envs/pysegregate.yaml"
+    shell:
+        "pysegregate reduce {params.dem} --settings {input.settings} -j {threads}"
+        " -o {output.fields} > {log} 2>&1"
