@@ -96,6 +96,25 @@ def test_uncertainty_covers_the_truth_over_noise_seeds():
     # the scatter of the estimates matches the reported error (neither absurdly large nor small)
     ratio = np.std(estimates, axis=0, ddof=1) / np.mean(errors, axis=0)
     assert np.all((ratio > 0.3) & (ratio < 3.0)), ratio
+    assert fit.info["variance_inflation"] < 1.3  # white noise: hardly any correction
+
+
+def test_noise_correlated_in_time_inflates_the_error_enough():
+    """DEM frames close in time share fluctuations: AR(1) noise with lag-1 correlation 0.8."""
+    clean, rho = dem_like(n_times=50), 0.8
+    z = []
+    for seed in range(3):
+        rng = np.random.default_rng(50 + seed)
+        e = np.empty(clean["f_L"].shape)
+        e[0] = rng.standard_normal(e.shape[1])
+        for i in range(1, e.shape[0]):
+            e[i] = rho * e[i - 1] + math.sqrt(1 - rho**2) * rng.standard_normal(e.shape[1])
+        noisy = clean.copy(deep=True)
+        noisy["f_L"].values += NOISE_F * e
+        fit = calibrate([noisy], start())
+        assert 5.0 < fit.info["variance_inflation"] < 15.0  # (1 + 0.8) / (1 - 0.8) = 9
+        z.append((fit.values - [TRUE["alpha0"], TRUE["b"]]) / fit.standard_errors)
+    assert np.abs(z).max() < 3.0
 
 
 def test_no_segregation_in_the_data_is_a_clear_error(rng):

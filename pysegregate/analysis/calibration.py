@@ -7,8 +7,11 @@ The fit runs in log-parameters (so every parameter stays positive) with
 :func:`scipy.optimize.least_squares`; the residuals are the model minus the DEM, inside the bulk
 window, each block divided by a model-free estimate of its noise (the scatter of successive
 output times). Standard errors and correlations come from the Jacobian at the optimum,
-``cov = s^2 (J^T J)^-1`` with ``s^2`` the residual variance; a bootstrap over seeds (replicate
-fields files of the same scene) or over blocks of output times refits resampled data.
+``cov = k s^2 (J^T J)^-1`` with ``s^2`` the residual variance and ``k = (1 + rho)/(1 - rho)``
+the AR(1) variance inflation for the lag-1 autocorrelation ``rho >= 0`` of the residuals in time
+(DEM frames close in time share their fluctuations; for white noise ``k`` is about 1). A
+bootstrap over seeds (replicate fields files of the same scene) or over blocks of output times
+refits resampled data.
 
 The rheology is taken from the DEM where the fields allow: the quasi-steady model's uniform
 inertial number I = I0 (tan(theta) - mu_s)/(mu_m - tan(theta)) is matched to the DEM's bulk
@@ -413,12 +416,27 @@ def _check_identifiable(names, values, logp, bounds, jac, cov_log, max_rel_se):
             )
 
 
-def _covariance(jac: np.ndarray, residuals: np.ndarray, n: int) -> np.ndarray:
+def _lag1_autocorrelation(problem: _Problem, r: np.ndarray) -> float:
+    """Pooled lag-1 autocorrelation of the residuals between successive output times."""
+    num = den = 0.0
+    offset = 0
+    for t, kind, size in problem.layout:
+        series = np.full(t.valid[kind].shape, np.nan)
+        series[t.valid[kind]] = r[offset:offset + size]
+        offset += size
+        pairs = np.isfinite(series[1:]) & np.isfinite(series[:-1])
+        num += float(np.sum(series[1:][pairs] * series[:-1][pairs]))
+        den += float(np.sum(np.square(series[np.isfinite(series)])))
+    return num / den if den > 0 else 0.0
+
+
+def _covariance(jac: np.ndarray, residuals: np.ndarray, n: int, inflation: float) -> np.ndarray:
+    """cov = inflation s^2 (J^T J)^-1 of the log-parameters."""
     dof = residuals.size - n
     if dof <= 0:
         raise IdentifiabilityError(f"{residuals.size} residuals for {n} parameters: no degrees of freedom left")
     s2 = float(residuals @ residuals) / dof
-    return s2 * np.linalg.pinv(jac.T @ jac)
+    return inflation * s2 * np.linalg.pinv(jac.T @ jac)
 
 
 def _as_datasets(fields: Sequence[xr.Dataset | str | Path]) -> list[tuple[str, xr.Dataset]]:
@@ -538,7 +556,9 @@ def calibrate(
     x0 = np.log(start_values)
     sol, bounds = _least_squares(problem, x0)
     values = np.exp(sol.x)
-    cov_log = _covariance(sol.jac, sol.fun, len(names))
+    rho = min(max(_lag1_autocorrelation(problem, problem.residuals(sol.x)), 0.0), 0.99)
+    inflation = (1.0 + rho) / (1.0 - rho)
+    cov_log = _covariance(sol.jac, sol.fun, len(names), inflation)
     _check_identifiable(names, values, sol.x, bounds, sol.jac, cov_log, max_rel_se)
     sd_log = np.sqrt(np.diag(cov_log))
     info = {
@@ -550,6 +570,8 @@ def calibrate(
         "rheology_source": rheology_source,
         "dem_bulk_median": {k: [None if v is None else float(v) for v in vals] for k, vals in bulk.items()},
         "cost": float(sol.cost),
+        "residual_lag1_autocorrelation": rho,
+        "variance_inflation": inflation,
         "rms_residual": _block_rms(problem, sol.x),
         "n_residuals": int(sol.fun.size),
         "optimizer": {"status": int(sol.status), "message": str(sol.message), "nfev": int(sol.nfev)},
