@@ -4,7 +4,7 @@ A case (and the reference) may have several seeds. The seed means are compared (
 the residual noise of the means in it); the seed-to-seed scatter of one run is reported as the
 noise. Comparisons are made on the reference's times and heights that both cover, the case
 interpolated linearly onto them, inside a height window (bins near the base and free surface
-can be left out).
+can be left out). Empty bins (f_L = NaN in reduced DEM fields) are left out of the f_L errors.
 """
 
 from __future__ import annotations
@@ -38,6 +38,12 @@ def seed_mean(runs: Sequence[xr.Dataset]) -> tuple[xr.Dataset, xr.Dataset | None
 def _overlap(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
     tol = 1e-9 * max(1.0, abs(hi))
     return values[(values >= lo - tol) & (values <= hi + tol)]
+
+
+def _rms(values: np.ndarray) -> float:
+    """Root mean square over the finite values (empty DEM bins hold NaN)."""
+    values = values[np.isfinite(values)]
+    return float(np.sqrt(np.mean(values**2))) if values.size else 0.0
 
 
 def _at(var: xr.DataArray, grid: dict) -> np.ndarray:
@@ -78,16 +84,18 @@ def case_errors(case: Sequence[xr.Dataset], reference: Sequence[xr.Dataset], y_w
     d_com = _at(mean.y_com_L, grid) - ref.y_com_L.sel(time=times).values
     grid["y"] = np.clip(y, float(mean.y[0]), float(mean.y[-1]))
     d_f = _at(mean.f_L, grid) - ref.f_L.sel(time=times, y=y).values
+    if not np.isfinite(d_f).any():
+        raise ValueError(f"no height in y = {y[0]:g}..{y[-1]:g} d has f_L in both the case and the reference (empty bins?)")
     noise_com = noise_f = 0.0
     if spread is not None:
-        noise_com = float(np.sqrt(np.mean(spread.y_com_L.values ** 2)))
+        noise_com = _rms(spread.y_com_L.values)
         inside = (spread.y >= y_window[0]) & (spread.y <= y_window[1])
-        noise_f = float(np.sqrt(np.mean(spread.f_L.sel(y=inside).values ** 2)))
+        noise_f = _rms(spread.f_L.sel(y=inside).values)
     return {
         "err_y_com_L_max": float(np.max(np.abs(d_com))),
-        "err_y_com_L_rms": float(np.sqrt(np.mean(d_com ** 2))),
-        "err_f_L_rms": float(np.sqrt(np.mean(d_f ** 2))),
-        "err_f_L_max": float(np.max(np.abs(d_f))),
+        "err_y_com_L_rms": _rms(d_com),
+        "err_f_L_rms": _rms(d_f),
+        "err_f_L_max": float(np.nanmax(np.abs(d_f))),
         "noise_y_com_L": noise_com,
         "noise_f_L": noise_f,
         "n_times": int(times.size),

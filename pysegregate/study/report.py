@@ -60,13 +60,14 @@ def cost_error_figure(table: xr.Dataset):
                     continue
                 sel = rows.where(rows.knob == knob, drop=True)
                 x, y = sel.wall_time_s.values.astype(float), sel[column].values.astype(float)
-                shown = y > 0
+                shown = np.isfinite(x) & np.isfinite(y) & (y > 0)  # failed cases are NaN
                 line, = ax.plot(x[shown], y[shown], "s" if knob == "reference" else "o-", label=knob)
                 for xi, yi, text in zip(x[shown], y[shown], sel.value.values[shown]):
                     ax.annotate(str(text), (xi, yi), fontsize=6, xytext=(2, 2), textcoords="offset points", color=line.get_color())
             ax.axvline(ref_cost, color="k", lw=0.8, ls=":", label="reference cost")
             ax.set_xscale("log")
-            ax.set_yscale("log")
+            if ax.lines and any(np.size(line.get_ydata()) for line in ax.lines[:-1]):
+                ax.set_yscale("log")
             ax.xaxis.set_minor_formatter(NullFormatter())
             ax.set_xlabel("wall time per run (s)")
             ax.set_ylabel(_LABELS[err])

@@ -8,6 +8,9 @@ synthetic grains were drawn from (``truth_*``). Its attributes state each stage'
 
 from __future__ import annotations
 
+import logging
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Mapping
 
@@ -16,7 +19,7 @@ import xarray as xr
 import yaml
 
 from pysegregate.io import read_yaml, write_yaml
-from pysegregate.scene import SceneError
+from pysegregate.scene import SceneError, validate_scene
 from pysegregate.study.cases import Case, expand_cases, merge
 from pysegregate.study.errors import ERROR_COLUMNS, case_errors
 from pysegregate.study.report import write_outputs
@@ -24,10 +27,12 @@ from pysegregate.study.stages import run_case, truth_field
 
 __all__ = ["STAGES", "load_study", "stage_cases", "run_study"]
 
+log = logging.getLogger("pysegregate.study")
+
 #: Stages in the order they run, and the scene sections a preset setting belongs to.
 STAGES = {"continuum": ("continuum", "momentum"), "reduction": ("reduce",), "dem": ("dem",)}
 _STAGE_KEYS = {"scene", "reference", "knobs", "seeds", "window", "repeats", "synthetic", "truth", "nice", "timeout_s",
-               "dem_args", "keep_dumps", "reference_note"}
+               "keep_dumps", "reference_note", "workers"}
 
 
 def load_study(source: str | Path | Mapping) -> dict:
@@ -80,19 +85,48 @@ def stage_cases(config: Mapping, stage: str) -> list[Case]:
     return expand_cases(stage, merge(config.get("scene", {}), settings.get("scene", {})), settings.get("reference", {}), knobs, extra)
 
 
+def _attempt(case: Case, seed, study_dir: Path, settings: Mapping):
+    """``run_case``, or the error message if the run failed (the study goes on; a rerun retries it)."""
+    try:
+        return run_case(case, seed, study_dir, settings)
+    except SceneError:
+        raise
+    except (RuntimeError, ValueError, OSError, subprocess.TimeoutExpired) as exc:
+        log.error("study %s: %s = %s (seed %s) failed: %s", case.stage, case.knob, case.label, seed, exc)
+        return f"{type(exc).__name__}: {exc}"
+
+
 def _stage_rows(config: Mapping, stage: str, study_dir: Path) -> tuple[list[dict], str]:
     """Run (or read back) every case of a stage; return the table rows and the reference note."""
     settings = dict(config["stages"][stage])
     cases = stage_cases(config, stage)
+    for case in cases:  # bad settings are errors before anything runs
+        try:
+            validate_scene(case.scene)
+        except SceneError as exc:
+            raise SceneError(f"study stage {stage}, {case.knob} = {case.label}: {exc}") from None
     seeds = settings.get("seeds", [0])
     if stage == "reduction":
         settings["truth_scene"] = merge(config.get("scene", {}), settings.get("truth", {}))
     window = tuple(settings.get("window", (-np.inf, np.inf)))
-    runs = {case.case_id: [run_case(case, seed, study_dir, settings) for seed in seeds] for case in cases}
+    unique: dict = {}
+    for case in cases:
+        for seed in seeds:
+            unique.setdefault((case.case_id, seed), case)
+    with ThreadPoolExecutor(max_workers=int(settings.get("workers", 1))) as pool:
+        done = dict(zip(unique, pool.map(lambda key: _attempt(unique[key], key[1], study_dir, settings), unique)))
+    runs = {case.case_id: [done[(case.case_id, seed)] for seed in seeds] for case in cases}
+    if any(isinstance(run, str) for run in runs[cases[0].case_id]):
+        raise RuntimeError(f"the {stage} reference failed: {[r for r in runs[cases[0].case_id] if isinstance(r, str)]}")
     reference = [ds for ds, _ in runs[cases[0].case_id]]
     truth = [truth_field(study_dir / "cases" / stage, settings["truth_scene"])] if stage == "reduction" else None
     rows = []
     for case in cases:
+        failed = [run for run in runs[case.case_id] if isinstance(run, str)]
+        if failed:
+            rows.append({"stage": stage, "knob": case.knob, "value": case.label, "case_id": case.case_id, "is_reference": False,
+                         "n_seeds": len(seeds), "flow_state": "failed: " + failed[0]})
+            continue
         results = [ds for ds, _ in runs[case.case_id]]
         costs = [cost for _, cost in runs[case.case_id]]
         row = {"stage": stage, "knob": case.knob, "value": case.label, "case_id": case.case_id,
@@ -100,6 +134,9 @@ def _stage_rows(config: Mapping, stage: str, study_dir: Path) -> tuple[list[dict
                "wall_time_s": float(np.mean([c["wall_time_s"] for c in costs])),
                "cost_count": float(np.mean([c["cost_count"] for c in costs])), "cost_unit": costs[0]["cost_unit"],
                **case_errors(results, reference, window)}
+        states = sorted({c["flow_state"] for c in costs if "flow_state" in c})
+        if states:
+            row["flow_state"] = "/".join(states)
         if truth is not None:
             row.update({f"truth_{k}": v for k, v in case_errors(results, truth, window).items() if k.startswith("err_")})
         rows.append(row)
@@ -116,18 +153,19 @@ def _table(rows: list[dict], notes: Mapping[str, str], config: Mapping) -> xr.Da
         "is_reference": ("1", "row is the stage's reference"), "n_seeds": ("1", "number of seeds (replicate runs)"),
         "wall_time_s": ("s", "wall time per run"), "cost_count": ("1", "work per run, in cost_unit"),
         "cost_unit": ("1", "unit of cost_count"), "relative_cost": ("1", "wall time over the stage reference's wall time"),
+        "flow_state": ("1", "DEM flow outcome over the seeds: flowing, stopped or accelerating (pysegregate.study.stages.flow_state)"),
         **ERROR_COLUMNS, "n_times": ("1", "compared output times"), "n_heights": ("1", "compared heights"),
         **{f"truth_{k}": (u, f"{n} (against the exact field of the synthetic data)") for k, (u, n) in ERROR_COLUMNS.items()
            if k.startswith("err_")},
     }
     for row in rows:
         ref = next(r for r in rows if r["stage"] == row["stage"] and r["is_reference"])
-        row["relative_cost"] = row["wall_time_s"] / ref["wall_time_s"]
+        row["relative_cost"] = row.get("wall_time_s", np.nan) / ref["wall_time_s"]
     columns = [c for c in described if any(c in r for r in rows)]
     data = {}
     for col in columns:
-        values = [r.get(col, np.nan) for r in rows]
-        kind = str if isinstance(rows[0].get(col, 0.0), str) else (bool if col == "is_reference" else float)
+        kind = str if any(isinstance(r.get(col), str) for r in rows) else (bool if col == "is_reference" else float)
+        values = [r.get(col, "" if kind is str else np.nan) for r in rows]
         array = np.asarray(values, dtype=object if kind is str else kind)
         data[col] = ("case", array.astype(str) if kind is str else array,
                      {"units": described[col][0], "long_name": described[col][1]})

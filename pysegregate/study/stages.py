@@ -32,7 +32,7 @@ from pysegregate.reduce import reduce_run
 from pysegregate.study.cases import Case
 from pysegregate.study.synthetic import write_synthetic_run
 
-__all__ = ["run_case", "RUNNERS", "truth_field"]
+__all__ = ["run_case", "RUNNERS", "truth_field", "flow_state"]
 
 log = logging.getLogger("pysegregate.study")
 
@@ -81,13 +81,33 @@ def run_reduction(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.D
     return _result(ds), {"wall_time_s": wall, "cost_count": atoms * frames, "cost_unit": "grain-frames"}
 
 
+def flow_state(fields: xr.Dataset, stopped: float = 0.05, growth: float = 0.1) -> str:
+    """``stopped``, ``accelerating`` or ``flowing``, from the bulk mean downslope velocity U(t).
+
+    Stopped: U over the last quarter of the run is below ``stopped`` (sqrt(g d)). Accelerating: U
+    grew by more than the fraction ``growth`` from the third to the last quarter of the run.
+    """
+    mass = fields["phi"].fillna(0.0)
+    velocity = (fields["u_x"].fillna(0.0) * mass).sum("y") / mass.sum("y")
+    quarters = np.array_split(velocity.values, 4)
+    late, before = float(np.mean(quarters[3])), float(np.mean(quarters[2]))
+    if late < stopped:
+        return "stopped"
+    return "accelerating" if late > (1.0 + growth) * before else "flowing"
+
+
 def run_dem(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset, dict]:
-    """Run ``pysegregate dem`` (niced subprocess) for the case's scene with ``dem.seed = seed``, then reduce."""
+    """Run ``pysegregate dem`` (niced subprocess) for the case's scene with ``dem.seed = seed``, then reduce.
+
+    The cost is LAMMPS' wall time (settling and flow, from the run's metadata) and the atom-steps
+    of the flowing grains; the outcome of the flow (:func:`flow_state`) is recorded with it.
+    A rerun of an interrupted case resumes the DEM from its last checkpoint.
+    """
     scene = {**case.scene, "dem": {**case.scene.get("dem", {}), "seed": int(seed)}}
     dem_dir = run_dir / "dem"
     scene_file = write_yaml(scene, run_dir / "scene.yaml")
     command = ["nice", "-n", str(settings.get("nice", 10)), sys.executable, "-m", "pysegregate.cli", "dem", str(scene_file),
-               "-o", str(dem_dir), *settings.get("dem_args", [])]
+               "-o", str(dem_dir)]
     start = time.perf_counter()
     with open(run_dir / "dem.log", "a") as logfile:
         proc = subprocess.run(command, stdout=logfile, stderr=subprocess.STDOUT, timeout=settings.get("timeout_s", 3600),
@@ -97,10 +117,10 @@ def run_dem(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset
         raise RuntimeError(f"`{' '.join(command)}` failed with exit status {proc.returncode}; see {run_dir / 'dem.log'}")
     meta = json.loads((dem_dir / "metadata.json").read_text())
     ds = reduce_run(dem_dir, case.scene.get("reduce", {}))
-    steps = round(float(scene["dem"].get("run_time", meta.get("run_time", 0.0))) / float(meta["dt"]))
-    atoms = sum(int(v) for v in meta["counts"].values())
-    cost = {"wall_time_s": wall, "cost_count": atoms * steps, "cost_unit": "atom-steps",
-            "outcome": meta.get("outcome", meta.get("flow_state", "unknown"))}
+    flowing = int(meta["counts"]["1"]) + int(meta["counts"]["2"])
+    steps = int(meta["settle"]["settle_steps"]) + round(float(meta["scene"]["dem"]["run_time"]) / float(meta["dt"]))
+    cost = {"wall_time_s": float(meta.get("timings", {}).get("wall_seconds", wall)), "process_wall_time_s": wall,
+            "cost_count": flowing * steps, "cost_unit": "atom-steps", "flow_state": flow_state(ds)}
     if not settings.get("keep_dumps", False):
         for name in meta["dump_files"]:
             (dem_dir / name).unlink(missing_ok=True)
