@@ -6,9 +6,15 @@ d = gamma / 2:
     y_g - d h R(y_g) = y + d h R(y)                              (trapezoidal stage to t + gamma h)
     y_1 - d h R(y_1) = [y_g - (1 - gamma)^2 y] / (gamma (2 - gamma))     (BDF2 stage to t + h)
 
-Both stages share the matrix M = I - d h J (J = dR/dy at the start of the step) and are solved by
-a simplified Newton iteration with :func:`scipy.linalg.solve_banded`; because the Jacobian of a
-conservative operator has zero column sums, every Newton update conserves sum(y) exactly.
+Both stages share the matrix M = I - d h J (J = dR/dy at the start of the step, factorised once
+per step with LAPACK's banded LU, ``dgbtrf``/``dgbtrs``) and are solved by a simplified Newton
+iteration started from quadratic predictors (through the previous step for the first stage,
+through y and y_g for the second). A first update is accepted when its size squared times the
+quadratic convergence constant seen in the last two-update solve is below the Newton tolerance;
+otherwise the iteration goes on until the rate-based error estimate is. Because the Jacobian of a
+conservative operator has zero column sums, every Newton update conserves sum(y) exactly. If the
+second stage breaks the system's ``check`` it is first polished to ``POLISH_TOL`` (the Newton
+error alone can cross a bound that the exact stage solution keeps).
 The method is L-stable and second order. The local error is estimated as
 
     e = M^{-1} (-3 gamma^2 + 4 gamma - 2) / (6 (2 - gamma)) h [z_0 / gamma - z_g / (gamma (1 - gamma))
@@ -43,6 +49,7 @@ ERR = (-3.0 * GAMMA**2 + 4.0 * GAMMA - 2.0) / (6.0 * (2.0 - GAMMA))
 NEWTON_TOL = 0.03
 NEWTON_MAXITER = 8
 POLISH_TOL = 1e-9  # Newton tolerance for a stage solution that fails the system's check
+FIRST_SAFETY = 0.3  # a first Newton update is accepted if quadratic * size^2 < FIRST_SAFETY * tol
 _GBTRF, _GBTRS = lapack.dgbtrf, lapack.dgbtrs
 
 
@@ -73,6 +80,7 @@ class _Newton:
     def __init__(self, system, stats):
         self.system, self.stats = system, stats
         self.lower, self.upper = system.bands
+        self.quadratic = None  # observed |delta_2| / |delta_1|^2 of the last two-update solve
 
     def factor(self, jac: np.ndarray, h: float) -> None:
         """LU-factorise M = I - d h J (J in the (lower + upper + 1, n) band layout)."""
@@ -104,15 +112,20 @@ class _Newton:
             size = float(np.max(np.abs(delta) / scale))
             if not np.isfinite(size):
                 return None
-            if previous is not None:
+            if previous is None:
+                # first update: the iteration is quadratic (fresh Jacobian), so the remaining
+                # error is about quadratic * size^2, with the constant seen in the last solve
+                if self.quadratic is not None and self.quadratic * size * size < FIRST_SAFETY * tol:
+                    return x
+            else:
                 rate = size / previous if previous > 0 else 0.0
                 if rate >= 0.9:
                     return None
+                if previous > 0:
+                    self.quadratic = max(size / (previous * previous), 1e-3)
                 # estimated distance to the solution after this update
                 if size * rate / (1.0 - rate) < tol:
                     return x
-            if size < tol * tol:
-                return x
             previous = size
         return None
 
@@ -170,6 +183,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
     h = min(h0, t_end)
     steady_time = None
     jac = None
+    previous = None
     while k < out_t.size:
         if jac is None:
             jac = system.jacobian(y)
@@ -183,11 +197,16 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
         dh = D * h
         scale = atol + rtol * np.abs(y)
         y1 = None
-        yg = newton.solve(y + dh * z0, y + GAMMA * h * z0, dh, scale)
+        g = GAMMA * h
+        guess = y + g * z0 if previous is None else y + g * z0 + previous * (g * g)
+        yg = newton.solve(y + dh * z0, guess, dh, scale)
         if yg is not None:
             zg = (yg - y) / dh - z0
             rhs_1 = W_G * yg + W_0 * y
-            y1 = newton.solve(rhs_1, yg + (1.0 - GAMMA) * h * zg, dh, scale)
+            # predictor: the quadratic through y, y_g with slope z_g at y_g
+            curvature = (zg * g - (yg - y)) / (g * g)
+            guess = y + (zg - 2.0 * curvature * g) * h + curvature * h * h
+            y1 = newton.solve(rhs_1, guess, dh, scale)
             if y1 is not None and not system.check(y1):
                 # the Newton error alone may cross a bound the exact stage solution keeps
                 polished = newton.solve(rhs_1, y1, dh, scale, POLISH_TOL)
@@ -223,6 +242,8 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
         states.extend(pending)
         k = j
         t += h
+        # curvature of the quadratic through y (at -h) and y1 with slope z1: next step's predictor
+        previous = (y - y1 + z1 * h) / (h * h)
         y = y1
         stats["steps"] += 1
         z0 = system.rhs(y)
