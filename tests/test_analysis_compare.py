@@ -119,3 +119,16 @@ def test_coarse_prediction_output_is_interpolated_for_every_metric():
     m = compare(dem, coarse)
     assert m["rms_y_com_L"] == pytest.approx(0.0, abs=1e-12)
     assert m["t90"]["model"] == pytest.approx(90.0)
+
+
+def test_bins_where_phi_drops_can_be_left_out_by_the_data():
+    dem, model = pair(df=0.0)
+    phi = np.full(dem["f_L"].shape, 0.58)
+    phi[:, Y_DEM > 25.0] = 0.3  # a loose top layer
+    dem["phi"] = (("time", "y"), phi, {"units": "1", "long_name": "solids fraction"})
+    dem["f_L"].values[:, Y_DEM > 25.0] = 1.0
+    assert compare(dem, model, Window(exclude_base=0, exclude_surface=0))["rms_f_L_bulk_overall"] > 0.1
+    m = compare(dem, model, Window(exclude_base=0, exclude_surface=0, min_phi_fraction=0.9))
+    assert m["rms_f_L_bulk_overall"] == pytest.approx(0.0, abs=1e-12) and m["bulk_y"] == [0.5, 24.5]
+    with pytest.raises(ValueError, match="min_phi_fraction"):
+        Window(min_phi_fraction=0.0)

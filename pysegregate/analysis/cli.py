@@ -73,10 +73,12 @@ def _window_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"leave out bins within this depth of the free surface, in d (default {d.exclude_surface})")
     p.add_argument("--t-min", type=float, help="first time used, sqrt(d/g) (default: first output)")
     p.add_argument("--t-max", type=float, help="last time used, sqrt(d/g) (default: last output)")
+    p.add_argument("--min-phi-fraction", type=float,
+                   help="also leave out bins whose median solids fraction is below this fraction of the largest")
 
 
 def _window(args: argparse.Namespace) -> Window:
-    return Window(args.exclude_base, args.exclude_surface, args.t_min, args.t_max)
+    return Window(args.exclude_base, args.exclude_surface, args.t_min, args.t_max, args.min_phi_fraction)
 
 
 def _calibrate(args: argparse.Namespace) -> int:

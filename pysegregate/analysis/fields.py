@@ -33,18 +33,25 @@ class Window:
         Bins whose centre lies less than this distance (d) below the free surface are left out.
     t_min, t_max : float or None
         Time range (sqrt(d/g)); ``None`` means the first or last output time.
+    min_phi_fraction : float or None
+        If given (and the file has ``phi``), bins whose time-median solids fraction is below this
+        fraction of the largest one are left out too: the data-driven version of the two
+        distances. Predictions (no ``phi``) are unaffected.
     """
 
     exclude_base: float = 2.0
     exclude_surface: float = 3.0
     t_min: float | None = None
     t_max: float | None = None
+    min_phi_fraction: float | None = None
 
     def __post_init__(self):
         for key in ("exclude_base", "exclude_surface"):
             value = getattr(self, key)
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"window '{key}' = {value}: must be a finite number >= 0 (in d)")
+        if self.min_phi_fraction is not None and not 0 < self.min_phi_fraction <= 1:
+            raise ValueError(f"window 'min_phi_fraction' = {self.min_phi_fraction}: must be in (0, 1]")
         if self.t_min is not None and self.t_max is not None and self.t_max <= self.t_min:
             raise ValueError(f"window 't_max' = {self.t_max}: must be > t_min = {self.t_min}")
 
@@ -98,10 +105,14 @@ def bulk_mask(ds: xr.Dataset, window: Window) -> np.ndarray:
     y = ds["y"].values
     top = surface_height(ds) - window.exclude_surface
     mask = (y >= window.exclude_base) & (y <= top)
+    if window.min_phi_fraction is not None and "phi" in ds.data_vars:
+        phi = ds["phi"].fillna(0.0).median("time").values
+        mask &= phi >= window.min_phi_fraction * phi.max()
     if not mask.any():
         raise ValueError(
-            f"the bulk window y in [{window.exclude_base:g}, {top:g}] d contains no bin "
-            f"(bins from {y[0]:g} to {y[-1]:g} d): reduce exclude_base/exclude_surface"
+            f"the bulk window y in [{window.exclude_base:g}, {top:g}] d (min_phi_fraction = "
+            f"{window.min_phi_fraction}) contains no bin (bins from {y[0]:g} to {y[-1]:g} d): "
+            f"reduce exclude_base/exclude_surface"
         )
     return mask
 
