@@ -56,6 +56,19 @@ def test_free_surface_of_a_uniform_block(tmp_path):
     assert ds.free_surface.values[0] == pytest.approx(6 * SPACING, rel=1e-12)
 
 
+def test_free_surface_is_nan_when_the_layer_fills_the_bin_range(tmp_path):
+    layers = [layer(SPACING * (k + 0.5), 2, SPACING) for k in range(6)]
+    ds = reduce_run(write_run(tmp_path, [frame(layers)]), {"bin_width": SPACING, "y_max": 6 * SPACING})
+    assert np.isnan(ds.free_surface.values[0])
+
+
+def test_seeds_with_other_frame_times_are_refused(tmp_path):
+    layers = [layer(SPACING * (k + 0.5), 1 + k % 2, SPACING) for k in range(4)]
+    runs = [write_run(tmp_path / f"seed{k}", [frame(layers)] * 2, dt=dt) for k, dt in enumerate((0.01, 0.02))]
+    with pytest.raises(ValueError, match="seed run 1 has other frame times"):
+        reduce_run(runs)
+
+
 def test_linear_shear_profile_and_stresses(tmp_path):
     gamma, p0, q0, tau0 = 0.7, 3.0, 2.0, 1.2
 
