@@ -37,6 +37,7 @@ import xarray as xr
 from scipy.optimize import least_squares
 
 from pysegregate.analysis.fields import Window, bulk_mask, check_fields, on_grid, scene_of, surface_height
+from pysegregate.analysis.metrics import compare
 from pysegregate.io import read_netcdf, read_yaml
 from pysegregate.scene import load_scene
 
@@ -615,22 +616,19 @@ def _bootstrap(problem: _Problem, x: np.ndarray, n: int, by: str, seed: int) -> 
         by = "seeds" if all(len(g) > 1 for g in groups.values()) else "time"
     if by == "seeds" and not all(len(g) > 1 for g in groups.values()):
         raise ValueError("bootstrap over seeds needs at least two replicate fields files of every scene")
+    n_blocks = 10  # contiguous windows of output times per file
+    blocks = [np.arange(t.time.size) * n_blocks // t.time.size for t in targets]  # block of each time
     index = problem.time_index()
-    n_blocks = 10
     draws, failures = [], 0
     for _ in range(n):
-        parts = []
         if by == "seeds":
             counts = np.zeros(len(targets))
             for g in groups.values():
                 np.add.at(counts, rng.choice(g, size=len(g)), 1.0)
             parts = [np.full(ix.size, counts[i]) for i, ix in enumerate(index)]
         else:
-            for t, ix in zip(targets, index):
-                edges = np.linspace(0, t.time.size, n_blocks + 1).astype(int)
-                block_of_time = np.searchsorted(edges, np.arange(t.time.size), side="right") - 1
-                counts = np.bincount(rng.integers(0, n_blocks, size=n_blocks), minlength=n_blocks)
-                parts.append(counts[block_of_time][ix].astype(float))
+            parts = [np.bincount(rng.integers(0, n_blocks, size=n_blocks), minlength=n_blocks)[b][ix].astype(float)
+                     for b, ix in zip(blocks, index)]
         try:
             sol, bounds = _least_squares(problem, x, np.concatenate(parts))
         except (RuntimeError, ValueError):
@@ -680,8 +678,6 @@ def leave_one_out(fields: Sequence[xr.Dataset | str | Path], scene=None, *, wind
     Returns a list of ``{"held_out": name, "fit": FitResult.to_dict(), "metrics": compare(...)}``;
     the prediction is made with the held-out file's own mixture, flow and height.
     """
-    from pysegregate.analysis.metrics import compare
-
     datasets = _as_datasets(fields)
     if len(datasets) < 2:
         raise ValueError("leave-one-out needs at least two fields files")

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-__all__ = ["Window", "scene_of", "surface_height", "bulk_mask", "on_grid", "REQUIRED"]
+__all__ = ["Window", "REQUIRED", "check_fields", "scene_of", "surface_height", "bulk_mask", "on_grid"]
 
 # Variables every fields/prediction file must hold for the analysis stage.
 REQUIRED = ("f_L", "y_com_L", "y_com_S")
