@@ -6,8 +6,9 @@ d = gamma / 2:
     y_g - d h R(y_g) = y + d h R(y)                              (trapezoidal stage to t + gamma h)
     y_1 - d h R(y_1) = [y_g - (1 - gamma)^2 y] / (gamma (2 - gamma))     (BDF2 stage to t + h)
 
-Both stages share the matrix M = I - d h J (J = dR/dy at the start of the step, factorised once
-per step with LAPACK's banded LU, ``dgbtrf``/``dgbtrs``) and are solved by a simplified Newton
+Both stages share the matrix M = I - d h J (J = dR/dy, factorised once per step with LAPACK's
+banded LU, ``dgbtrf``/``dgbtrs``; J is re-evaluated at the start of a step after any stage needed
+more than one Newton update, and after a Newton failure) and are solved by a simplified Newton
 iteration started from quadratic predictors (through the previous step for the first stage,
 through y and y_g for the second). A first update is accepted when its size squared times the
 quadratic convergence constant seen in the last two-update solve is below the Newton tolerance;
@@ -188,12 +189,14 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
         if jac is None:
             jac = system.jacobian(y)
             stats["jacobian_evaluations"] += 1
+            fresh = True
         h = min(h, out_t[-1] - t)
         if t + h > t_end - 1e-12 * t_end:
             h = t_end - t
         if h <= 1e-14 * max(t, 1.0):
             raise RuntimeError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
         newton.factor(jac, h)
+        iterations = stats["newton_iterations"]
         dh = D * h
         scale = atol + rtol * np.abs(y)
         y1 = None
@@ -213,7 +216,9 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
                 y1 = y1 if polished is None else polished
         if y1 is None:
             stats["newton_failures"] += 1
-            h *= 0.25
+            if fresh:
+                h *= 0.25
+            jac = None
             continue
         z1 = (y1 - rhs_1) / dh
         est = newton.apply_inverse(
@@ -248,7 +253,10 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
         stats["steps"] += 1
         z0 = system.rhs(y)
         stats["rhs_evaluations"] += 1
-        jac = None
+        # keep the Jacobian while each stage converges at its first update
+        fresh = False
+        if stats["newton_iterations"] - iterations > 2:
+            jac = None
         if steady_rate is not None and steady_time is None and np.max(np.abs(z0)) < steady_rate:
             steady_time = t
             stop = np.searchsorted(out_t, t, side="left")
