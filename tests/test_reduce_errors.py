@@ -7,7 +7,7 @@ import pytest
 
 from _reduce_data import frame, layer, write_run
 from pysegregate.cli import main
-from pysegregate.reduce import DumpFileError, reduce_run
+from pysegregate.reduce import ChuteDumpReader, ChuteProfiles, DumpFileError, reduce_run
 from pysegregate.scene import SceneError
 
 
@@ -105,3 +105,9 @@ def test_required_stress_missing_names_the_scene_setting(run):
 def test_bad_settings_name_the_key(run, settings, key):
     with pytest.raises(SceneError, match=key):
         reduce_run(run, settings)
+
+
+def test_analysis_on_a_reader_without_the_extra_columns(run):
+    reader = ChuteDumpReader(str(run / "flow.0.dump"), additional_columns=["z"], dt=0.01)
+    with pytest.raises(ValueError, match=r"additional_columns=\['z', 'radius'\]; missing \['radius'\]"):
+        ChuteProfiles(reader, [0.0, 1.0, 2.0], np.zeros(reader.n_atoms, bool), 0.0, 0, 0.01)

@@ -72,6 +72,10 @@ class ChuteProfiles(AnalysisBase):
         self._stress = bool(stress)
         self._remove_streaming = bool(remove_streaming)
         self._names = SUMS + (STRESS_SUMS if self._stress else ())
+        needed = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if self._stress else [])
+        missing = [col for col in needed if col not in reader.ts.data]
+        if missing:
+            raise ValueError(f"ChuteProfiles needs the reader opened with additional_columns={needed}; missing {missing}")
 
     def _prepare(self):
         n = self.n_frames
