@@ -19,7 +19,7 @@ x-presets:
     contact: {model: granular, kn: 20000.0}
     dt: 5.0e-4
     settle: {max_time: 100.0}
-    run_time: 1000.0
+    run_time: 800.0
     dump_interval: 5.0
     checkpoint_interval: 50.0
     progress_interval: 10.0

@@ -1,10 +1,12 @@
 """Executing a rendered LAMMPS input through the Python module, with progress reports.
 
 Every command of the input file (``include`` files are expanded) is passed to LAMMPS unchanged,
-except ``run``: it is executed as a series of chunks ``run <end> upto`` (the first with the usual
-setup, the following ones with ``pre no post no``), so the trajectory is the one the ``lmp``
-executable computes for the same file, while progress (simulated time, rate, estimated time left)
-is logged between chunks. A chunk that ends early (``fix halt``) ends the ``run``.
+except ``run N [upto] [every M "cmd" ...]``. It is executed as LAMMPS executes it (chunks of M steps,
+each with a full setup and followed by the commands), but each chunk is further cut into pieces
+``run <end> upto pre no`` that skip the setup, so the trajectory is bit for bit the one the ``lmp``
+executable computes for the same file, while progress (simulated time, rate, estimated time left,
+and the kinetic energy per grain, the variable ``ke_per`` the input must define) is logged between
+pieces. A piece that ends early (``fix halt``) ends the ``run``.
 """
 
 from __future__ import annotations
@@ -76,14 +78,22 @@ def _strip_comment(line: str) -> str:
     return line
 
 
-def _parse_run(command: str, step: int) -> tuple[int, bool]:
-    """End step of a plain ``run N [upto]`` command, and whether it uses ``upto``."""
+def _parse_run(command: str, step: int) -> tuple[int, int | None, list[str], bool]:
+    """Parse ``run N [upto] [every M "cmd" ...]``.
+
+    Returns the end step, the chunk length M (None without ``every``), the chunk commands, and
+    whether ``upto`` was given.
+    """
     words = shlex.split(command)
-    if len(words) > 3 or (len(words) == 3 and words[2] != "upto"):
-        raise ValueError(f"only 'run N' and 'run N upto' are supported by the driver, got: {command}")
-    upto = len(words) == 3
-    n = int(words[1])
-    return (n if upto else step + n), upto
+    n, rest = int(words[1]), words[2:]
+    upto = bool(rest) and rest[0] == "upto"
+    rest = rest[upto:]
+    every, commands = None, []
+    if rest and rest[0] == "every" and len(rest) >= 2:
+        every, commands = int(rest[1]), [c for c in rest[2:] if c != "NULL"]
+    elif rest:
+        raise ValueError(f"the driver supports 'run N [upto] [every M cmd ...]' only, got: {command}")
+    return (n if upto else step + n), every, commands, upto
 
 
 def _format_seconds(seconds: float) -> str:
@@ -91,31 +101,56 @@ def _format_seconds(seconds: float) -> str:
     return f"{seconds // 3600:d}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
-def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool) -> None:
-    step = int(lmp.get_thermo("step"))
-    end, upto = _parse_run(command, step)
-    label = "flow" if upto else "settle"
-    first, start_wall, start_step = True, time.perf_counter(), step
-    natoms = lmp.get_natoms()
+class _Progress:
+    """Rate and time-left bookkeeping of one ``run`` command."""
+
+    def __init__(self, lmp, label: str, end: int, dt: float, report: bool):
+        self.lmp, self.label, self.end, self.dt, self.report = lmp, label, end, dt, report
+        self.start_step = int(lmp.get_thermo("step"))
+        self.start_wall = time.perf_counter()
+        self.natoms = lmp.get_natoms()
+
+    def __call__(self, step: int) -> None:
+        wall = time.perf_counter() - self.start_wall
+        rate = (step - self.start_step) / wall if wall > 0 else float("nan")
+        ke = self.lmp.extract_variable("ke_per")  # collective under MPI: every rank evaluates it
+        if self.report:
+            eta = (self.end - step) / rate if rate > 0 else 0.0
+            log.info(
+                "%s: t = %.6g of %.6g sqrt(d/g), %.3g sqrt(d/g)/s (%.0f steps/s, %.3g atom-steps/s), "
+                "KE/grain %.3g, time left %s",
+                self.label, step * self.dt, self.end * self.dt, rate * self.dt, rate, rate * self.natoms,
+                ke, _format_seconds(eta),
+            )
+
+
+def _run_segment(lmp, end: int, progress_steps: int, progress: _Progress) -> bool:
+    """Run to step ``end``: a first part with full setup, the rest ``pre no``; False if halted."""
+    step, first = int(lmp.get_thermo("step")), True
     while step < end or first:
         target = min(end, (step // progress_steps + 1) * progress_steps)
         lmp.command(f"run {target} upto" + ("" if first else " pre no") + ("" if target == end else " post no"))
         first = False
-        reached = int(lmp.get_thermo("step"))
-        halted = reached < target
-        step = reached
-        wall = time.perf_counter() - start_wall
-        rate = (step - start_step) / wall if wall > 0 else float("nan")
-        ke = lmp.extract_variable("ke_per")  # collective under MPI: every rank evaluates it
-        if report:
-            eta = (end - step) / rate if rate > 0 and not halted else 0.0
-            log.info(
-                "%s: t = %.6g of %.6g sqrt(d/g), %.3g sqrt(d/g)/s (%.0f steps/s, %.3g atom-steps/s), "
-                "KE/grain %.3g, time left %s",
-                label, step * dt, end * dt, rate * dt, rate, rate * natoms,
-                ke, _format_seconds(eta),
-            )
-        if halted:
+        step = int(lmp.get_thermo("step"))
+        progress(step)
+        if step < target:
+            return False
+    return True
+
+
+def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool) -> None:
+    """Execute a ``run`` command as LAMMPS would, in chunks of at most ``progress_steps``."""
+    end, every, commands, upto = _parse_run(command, int(lmp.get_thermo("step")))
+    progress = _Progress(lmp, "flow" if upto else "settle", end, dt, report)
+    step = int(lmp.get_thermo("step"))
+    first = True
+    while step < end or first:
+        chunk_end = end if every is None else min(end, step + every)
+        completed = _run_segment(lmp, chunk_end, progress_steps, progress)
+        for chunk_command in commands:
+            lmp.command(chunk_command)
+        step, first = int(lmp.get_thermo("step")), False
+        if not completed:
             break
 
 

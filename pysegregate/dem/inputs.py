@@ -23,6 +23,7 @@ __all__ = [
     "render",
     "settings",
     "model_values",
+    "flow_values",
     "write_inputs",
     "write_resume_input",
     "dem_layer_height",
@@ -98,6 +99,22 @@ def model_values(scene: dict) -> dict:
     }
 
 
+def flow_values(scene: dict) -> dict:
+    """Values of ``flow.in``: dumps, checkpoints and the run length of ``scene``."""
+    dem = scene["dem"]
+    stress = dem["stress"]
+    return {
+        "stress_compute": "compute         stress flowing stress/atom NULL" if stress else "# per-atom stress not requested",
+        "dump_steps": steps(scene, dem["dump_interval"]),
+        "dump_pattern": f"{DUMP_DIR}/dump.*.lammpstrj",
+        "dump_columns": " ".join(BASE_COLUMNS + (STRESS_COLUMNS if stress else [])),
+        "checkpoint_steps": steps(scene, dem["checkpoint_interval"]),
+        "checkpoint_pattern": f"{CHECKPOINT_DIR}/restart.*",
+        "thermo_steps": steps(scene, dem["progress_interval"]),
+        "flow_steps": steps(scene, dem["run_time"]),
+    }
+
+
 def settings(scene: dict, bed: Bed) -> dict[str, dict]:
     """Template values for every input file of a run, keyed by template name.
 
@@ -109,7 +126,6 @@ def settings(scene: dict, bed: Bed) -> dict[str, dict]:
         The grains (for the base top and the height of the loose fill).
     """
     dem = scene["dem"]
-    stress = dem["stress"]
     description, command = _start(scene, bed.base_top)
     # settling cannot be complete before the top of the loose fill has landed (twice the free fall)
     min_settle = 2 * math.sqrt(2 * (bed.box[5] - bed.base_top))
@@ -128,16 +144,7 @@ def settings(scene: dict, bed: Bed) -> dict[str, dict]:
             "start_description": description,
             "start_command": command,
         },
-        "flow.in": {
-            "stress_compute": "compute         stress flowing stress/atom NULL" if stress else "# per-atom stress not requested",
-            "dump_steps": steps(scene, dem["dump_interval"]),
-            "dump_pattern": f"{DUMP_DIR}/dump.*.lammpstrj",
-            "dump_columns": " ".join(BASE_COLUMNS + (STRESS_COLUMNS if stress else [])),
-            "checkpoint_steps": steps(scene, dem["checkpoint_interval"]),
-            "checkpoint_pattern": f"{CHECKPOINT_DIR}/restart.*",
-            "thermo_steps": steps(scene, dem["progress_interval"]),
-            "flow_steps": steps(scene, dem["run_time"]),
-        },
+        "flow.in": flow_values(scene),
     }
 
 
