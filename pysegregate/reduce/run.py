@@ -215,7 +215,7 @@ def reduce_run(dem_dirs: str | Path | Sequence[str | Path], settings: Mapping | 
     out = average_seeds(runs)
     out.attrs.update(
         scene=dump_scene(scene),
-        reduction=yaml.safe_dump({**resolved, "y_edges_first_last": [float(edges[0]), float(edges[-1])]}, sort_keys=False),
+        reduction=yaml.safe_dump({**resolved, "bin_range": [float(edges[0]), float(edges[-1])]}, sort_keys=False),
         pressure_convention="pressure = wall-normal stress -sigma_zz (as the continuum model's P); mu, inertial_number and the "
                             "model comparison use it; pressure_trace = -trace(sigma)/3 is used by mu_trace and inertial_number_trace",
         dem_dirs="\n".join(str(d) for d in dirs),
