@@ -5,7 +5,8 @@
 # last, when the run is complete) as its output, not the folder: when a DEM job is interrupted or
 # fails, Snakemake removes only its declared outputs, so the checkpoints survive, and the rerun
 # (rerun-incomplete, see profiles/default) continues from them. When the DEM settings have
-# changed, the folder holds the run of another scene; the rule then clears it and starts afresh.
+# changed, the folder holds the run of another scene (its scene.yaml, the complete scene the DEM
+# wrote, differs from dem.yaml); the rule then clears it and starts afresh.
 
 
 rule dem:
@@ -24,6 +25,5 @@ rule dem:
     conda:
         "../envs/pysegregate.yaml"
     shell:
-        "(pysegregate validate {input.scene} | cmp -s - {params.outdir}/scene.yaml"
-        " || rm -rf {params.outdir};"
+        "(cmp -s {input.scene} {params.outdir}/scene.yaml || rm -rf {params.outdir};"
         " pysegregate dem {input.scene} -o {params.outdir} --ranks {resources.tasks}) > {log} 2>&1"
