@@ -41,13 +41,13 @@ BOUND_TOL = 1e-12
 """Round-off allowance of the bounds 0 <= f <= 1 (see :meth:`SegregationSystem.check`)."""
 
 
-def _van_leer(f: np.ndarray):
-    """Limited slopes of the inner cells and their derivatives.
+def _van_leer(f: np.ndarray, derivatives: bool):
+    """Limited slopes of the inner cells (and, if asked, their derivatives).
 
     s = 2 a b / (a + b) if a b > 0 else 0, a = f_j - f_{j-1}, b = f_{j+1} - f_j;
     ds/da = 2 b^2 / (a + b)^2, ds/db = 2 a^2 / (a + b)^2 where a b > 0 (written with the ratios
     a / (a + b), b / (a + b) <= 1, so tiny differences neither overflow nor divide by zero).
-    Returns (s, ds/da, ds/db), each of shape (cells - 2,).
+    Returns s, or (s, ds/da, ds/db), each of shape (cells - 2,).
     """
     diff = f[1:] - f[:-1]
     a, b = diff[:-1], diff[1:]
@@ -55,6 +55,8 @@ def _van_leer(f: np.ndarray):
     same = ab > 0.0
     total = np.where(same, a + b, 1.0)
     s = same * (2.0 * ab / total)
+    if not derivatives:
+        return s
     ra, rb = a / total, b / total
     return s, same * (2.0 * rb * rb), same * (2.0 * ra * ra)
 
@@ -76,22 +78,23 @@ class SegregationOperator:
         self.segregation = segregation
         self.diffusion = diffusion
 
-    def _reconstruct(self, f: np.ndarray):
-        """Face states f^- (from below) and f^+ (from above), and the slope derivatives."""
-        s, ds_da, ds_db = _van_leer(f)
+    @staticmethod
+    def _reconstruct(f: np.ndarray, slope: np.ndarray):
+        """Face states f^- (from below) and f^+ (from above) for the inner-cell slopes."""
+        half = 0.5 * slope
         lower = f[:-1].copy()
         upper = f[1:].copy()
-        lower[1:] += 0.5 * s
-        upper[:-1] -= 0.5 * s
-        return lower, upper, ds_da, ds_db
+        lower[1:] += half
+        upper[:-1] -= half
+        return lower, upper
 
     def face_flux(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """Total upward flux of the large species at the interior faces, shape (cells - 1,)."""
-        lower, upper, _, _ = self._reconstruct(f)
+        lower, upper = self._reconstruct(f, _van_leer(f, False))
         mean = 0.5 * (f[:-1] + f[1:])
         w = self.segregation(mean, state)[0]
         d = self.diffusion(mean, state)[0]
-        return w * lower * (1.0 - upper) - d * (f[1:] - f[:-1]) / self.grid.dy
+        return w * lower * (1.0 - upper) - (d / self.grid.dy) * (f[1:] - f[:-1])
 
     def rhs(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """df/dt per cell, shape (cells,)."""
@@ -107,7 +110,8 @@ class SegregationOperator:
         """d rhs / d f as a (5, cells) banded array for ``solve_banded((2, 2), ...)``."""
         dy = self.grid.dy
         n = f.size
-        lower, upper, ds_da, ds_db = self._reconstruct(f)
+        slope, ds_da, ds_db = _van_leer(f, True)
+        lower, upper = self._reconstruct(f, slope)
         mean = 0.5 * (f[:-1] + f[1:])
         w, dw = self.segregation(mean, state)
         d, dd = self.diffusion(mean, state)
@@ -160,16 +164,17 @@ class SegregationSystem:
     def __init__(self, operator: SegregationOperator, flow=None):
         self.operator, self.flow = operator, flow
 
-    def _state(self, f):
+    def flow_state(self, f: np.ndarray) -> FlowState | None:
+        """The flow state for the composition ``f`` (None without a flow model)."""
         return None if self.flow is None else self.flow.state(f)
 
     def rhs(self, f: np.ndarray) -> np.ndarray:
         """df/dt."""
-        return self.operator.rhs(f, self._state(f))
+        return self.operator.rhs(f, self.flow_state(f))
 
     def jacobian(self, f: np.ndarray) -> np.ndarray:
         """Banded d(df/dt)/df."""
-        return self.operator.jacobian(f, self._state(f))
+        return self.operator.jacobian(f, self.flow_state(f))
 
     @staticmethod
     def check(f: np.ndarray) -> bool:

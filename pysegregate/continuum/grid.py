@@ -50,6 +50,6 @@ class Grid:
     def centre_of_mass(self, f: np.ndarray) -> np.ndarray:
         """Height of the centre of mass of the species with cell fractions ``f`` (last axis = y).
 
-        Midpoint rule; returns NaN-free values only if the species is present (sum f > 0).
+        Midpoint rule; the species must be present (sum of ``f`` > 0).
         """
         return (f @ self.centres) / f.sum(axis=-1)

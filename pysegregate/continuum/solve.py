@@ -47,7 +47,7 @@ def reference_time(grid: Grid, system: SegregationSystem, f: np.ndarray) -> floa
     w = v_seg / (1 - f) is the segregation mobility, so H / max w is the segregation time and
     H^2 / max D the diffusion time; the steady-state criterion is max |df/dt| t_ref < steady_tol.
     """
-    state = system._state(f)
+    state = system.flow_state(f)
     mean = 0.5 * (f[1:] + f[:-1])
     w = system.operator.segregation(mean, state)[0]
     d = system.operator.diffusion(mean, state)[0]
