@@ -25,7 +25,10 @@ and call :meth:`~.discretisation.SegregationOperator.rhs` / ``.jacobian`` with `
 those are plain functions of the composition and the flow state, independent of any time loop.
 :func:`~.timestep.integrate` advances any ``system`` with ``rhs(y)``, ``jacobian(y)`` (banded,
 ``system.bands = (lower, upper)`` in the layout of :func:`scipy.linalg.solve_banded`) and
-``check(y)`` (a bool, False rejects the step), so a coupled (f, u) system can reuse it.
+``check(y)`` (a bool, False rejects the step), so a coupled (f, u) system can reuse it. Use
+:meth:`~.discretisation.SegregationSystem.check` for f (bounds up to ``BOUND_TOL``): a strict
+``f >= 0`` rejects the +-1e-20 round-off of the banded solves where f is 0 or 1 to within that,
+and the steps then shrink without end.
 """
 
 from __future__ import annotations

@@ -91,7 +91,7 @@ def to_dataset(grid: Grid, run, scene: dict) -> xr.Dataset:
              "splitting) + TR-BDF2 with error control", **run.stats}
     if run.steady_time is not None:
         attrs["steady_time"] = run.steady_time
-    ds = xr.Dataset(
+    return xr.Dataset(
         {
             "f_L": (("time", "y"), f, {"units": "1", "long_name": "large-species volume fraction among the solids (cell average)"}),
             "y_com_L": ("time", grid.centre_of_mass(f), {"units": "d", "long_name": "centre of mass of the large species above the base"}),
@@ -103,7 +103,6 @@ def to_dataset(grid: Grid, run, scene: dict) -> xr.Dataset:
         },
         attrs=attrs,
     )
-    return ds
 
 
 def write_prediction(scene: Mapping, path: str | Path) -> Path:
