@@ -19,7 +19,7 @@ scene:
   continuum: {cells: 24}
 analysis:
   window: {exclude_base: 1.0, exclude_surface: 1.0}
-  # f_L alone does not bound alpha0 in 100 sqrt(d/g) from LNB (too little segregation yet)
-  calibrate: {target: both}
+  # 100 sqrt(d/g) of 135 grains bound alpha0 (to about 20 %) but not alpha0 and b together
+  calibrate: {target: both, free: [segregation.alpha0]}
 resources:
   dem_ranks: 1

@@ -118,6 +118,8 @@ BAD_CONFIGS = [
     (("scene", "flow", "angle_deg"), 20.0, "angle_deg"),
     (("scene", "flow", "height"), -1.0, "height"),
     (("scene", "mixture"), {"size_ratio": 2}, "mixture"),
+    (("analysis", "calibrate", "free"), ["alpha0"], "free"),
+    (("analysis", "compare", "level"), 1.0, "level"),
     (("resources", "dem_ranks"), 0, "dem_ranks"),
     (("resources", "mpiexec"), "", "mpiexec"),
 ]

@@ -113,6 +113,18 @@ properties:
             type: string
             enum: [dem, scene]
             default: dem
+          free:
+            description: >
+              Parameters to fit, as section.key (e.g. segregation.alpha0); null fits every
+              parameter the closures use (alpha0 or q, b or D). The others keep the scene's value.
+            type: [array, "null"]
+            minItems: 1
+            uniqueItems: true
+            items:
+              description: A closure parameter, section.key.
+              type: string
+              pattern: "^[a-z_]+\\.[A-Za-z0-9_]+$"
+            default: null
           bootstrap:
             description: Number of bootstrap refits for the parameter uncertainty (0 = none).
             type: integer

@@ -33,7 +33,9 @@ def cli_options(command):
     analysis = config["analysis"]
     window = analysis["window"]
     options = {"exclude-base": window["exclude_base"], "exclude-surface": window["exclude_surface"]}
-    options.update(
-        {key.replace("_", "-"): value for key, value in analysis[command].items()}
+    options.update({key.replace("_", "-"): value for key, value in analysis[command].items()})
+    return " ".join(
+        f"--{key} {' '.join(map(str, value)) if isinstance(value, list) else value}"
+        for key, value in options.items()
+        if value is not None
     )
-    return " ".join(f"--{key} {value}" for key, value in options.items())
