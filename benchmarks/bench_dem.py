@@ -38,6 +38,8 @@ from pysegregate.scene import load_scene
 #: Base lengths and layer heights giving about 2000 and about 8000 flowing grains at r = 1.5.
 SIZES = {2000: (10.0, 28.0), 8000: (20.0, 28.0)}
 MIXTURE = {"size_ratio": 1.5, "f_large": 0.5, "initial": "mixed"}
+#: What the driver process does before LAMMPS runs: imports and loading liblammps.
+STARTUP = "from pysegregate.dem.engine import open_lammps; import pysegregate.dem.runner; open_lammps(None).close()"
 
 
 def prepare(workdir: Path, box: float, height: float) -> Path:
@@ -95,7 +97,7 @@ def main() -> None:
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/pysegregate-bench-dem"))
     parser.add_argument("--preset", help="benchmark this DEM preset's contacts instead of the paper's")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--atom-steps", type=float, default=3.0e7, help="work per timed run")
+    parser.add_argument("--atom-steps", type=float, default=1.0e8, help="work per timed run")
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
@@ -121,9 +123,11 @@ def main() -> None:
             median = statistics.median(times)
             rates[(size, name)] = natoms * steps / median
             print(f"  {name:15s} {median:8.2f} s  {natoms * steps / median:10.3g} atom-steps/s")
+        startup = statistics.median(timed([sys.executable, "-c", STARTUP], folder) for _ in range(args.repeats))
         for ranks in ("serial", "2 ranks"):
-            ratio = statistics.median(walls[f"driver {ranks}"]) / statistics.median(walls[f"lmp {ranks}"])
-            print(f"  driver overhead ({ranks}): {100 * (ratio - 1):+.1f} % (Python start-up included)")
+            driver, lmp = statistics.median(walls[f"driver {ranks}"]), statistics.median(walls[f"lmp {ranks}"])
+            print(f"  driver overhead ({ranks}): {100 * (driver / lmp - 1):+.1f} % with, "
+                  f"{100 * ((driver - startup) / lmp - 1):+.1f} % without the Python start-up ({startup:.2f} s)")
     largest = max(args.sizes)
     print(f"\nestimated wall time of the paper's scenes (20 d x 20 d x 30 d, run_time "
           f"{scene['dem']['run_time']:g}, 40 sqrt(d/g) settling), at the rates of the {largest}-grain system:")

@@ -84,8 +84,19 @@ def test_settled_lnb_bed_holds_the_requested_grains(flow_run):
 
 @pytest.mark.parametrize("initial", ["snb", "mixed"])
 def test_settled_bed_has_the_requested_arrangement(tmp_path, initial):
-    meta = run_dem(tiny(mixture__initial=initial, dem__run_time=0.01, dem__dump_interval=0.01), tmp_path)
+    stress = initial == "snb"  # per-atom stress only where asked for
+    scene = tiny(mixture__initial=initial, dem__run_time=0.01, dem__dump_interval=0.01, dem__stress=stress)
+    meta = run_dem(scene, tmp_path)
     _, frame = read_dump(tmp_path / meta["dump_files"][0])
+    stress_columns = [f"c_stress[{i}]" for i in range(1, 7)]
+    assert meta["dump_columns"] == list(frame) == ["id", "type", "radius", "x", "y", "z", "vx", "vy", "vz"] + (
+        stress_columns if stress else []
+    )
+    if stress:
+        # virial of a bed at rest: -sum(S_zz) over the grains = sum(m g (z - z_c)), z_c the mean height
+        # of the grain-base contact mid-points (LAMMPS gives the base half of those), about base_top
+        mass = frame["radius"] ** 3 * 8
+        assert -frame["c_stress[3]"].sum() == pytest.approx((mass * (frame["z"] - meta["base_top"])).sum(), rel=0.1)
     z_large = frame["z"][frame["type"] == 2].mean()
     z_small = frame["z"][frame["type"] == 1].mean()
     if initial == "snb":

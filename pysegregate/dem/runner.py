@@ -210,7 +210,8 @@ def _metadata(scene: dict, outdir: Path) -> dict:
     r = scene["mixture"]["size_ratio"]
     n_flowing = settle["counts"]["1"] + settle["counts"]["2"]
     wall = sum(s["wall_seconds"] for s in sessions)
-    total_steps = settle["settle_steps"] + sum(s["end_step"] - s["start_step"] for s in sessions)
+    settled_here = any(s["script"] == "in.chute" for s in sessions)
+    total_steps = settle["settle_steps"] * settled_here + sum(s["end_step"] - s["start_step"] for s in sessions)
     return {
         "scene": scene,
         "dump_files": [str(p.relative_to(outdir)) for p in dumps],
@@ -251,7 +252,7 @@ def _prepare(scene: dict, outdir: Path) -> tuple[str, int]:
         log.info("resuming from %s", checkpoint)
         inputs.write_resume_input(scene, outdir, str(checkpoint.relative_to(outdir)))
         return "in.resume", int(checkpoint.suffix[1:])
-    for stale in (outdir / inputs.DUMP_DIR).glob("dump.*"):
+    for stale in [*(outdir / inputs.DUMP_DIR).glob("dump.*"), *(outdir / inputs.CHECKPOINT_DIR).glob("restart.*")]:
         stale.unlink()
     d = scene["dem"]
     bed = build_bed(
