@@ -41,8 +41,11 @@ def wait_for(predicate, timeout, proc):
 def start(workdir, *args):
     cmd = ["snakemake", "-s", str(ROOT / "Snakefile"), "--directory", str(workdir),
            "--configfile", str(ROOT / "config" / "test.yaml"), "--cores", "2", *args]
+    # own process group, with Ctrl-C handled even if this test runs in the background (where
+    # the shell starts processes with SIGINT ignored)
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 @pytest.fixture(scope="module")

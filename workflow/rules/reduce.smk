@@ -10,7 +10,7 @@ rule reduce:
     params:
         sections=sections("reduce"),
         dem=lambda wildcards, input: os.path.dirname(input.metadata),
-    threads: 2
+    threads: 1
     log:
         "results/{scene}/logs/reduce.log",
     conda:
