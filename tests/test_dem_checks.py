@@ -132,3 +132,20 @@ def test_loose_fill_has_the_counts_and_arrangement(initial):
         assert abs(np.median(z_large) - np.median(z_small)) < 0.1 * (z.max() - z.min())
     flowing = bed.types != 3
     assert z[flowing].min() - 0.5 * bed.diameters[flowing][np.argmin(z[flowing])] > bed.base_top
+
+
+@pytest.mark.parametrize("halt_step", [300, 350])
+def test_driver_stops_where_fix_halt_stops_lmp(tmp_path, halt_step):
+    # a halt on a piece boundary (300, with pieces of 100 steps) is not visible in the step count
+    (tmp_path / "in.halt").write_text(
+        "units lj\natom_style sphere\nregion b block 0 1 0 1 0 1\ncreate_box 1 b\n"
+        f"variable ke_per equal 0\nvariable now equal step>={halt_step}\n"
+        "fix h all halt 50 v_now == 1 error continue\nrun 1000\n"
+    )
+    with working_directory(tmp_path):
+        lmp = open_lammps(None)
+        try:
+            execute(lmp, "in.halt", progress_steps=100, dt=1.0, report=False)
+            assert lmp.get_thermo("step") == halt_step
+        finally:
+            lmp.close()

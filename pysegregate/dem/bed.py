@@ -4,7 +4,7 @@ Geometry only (no LAMMPS, no files). Lengths are in small diameters d; the box i
 (flow) and y (span) and z is normal to the base. Atom types: 1 small, 2 large, 3 base.
 
 * Base: random sequential addition (RSA) of base grains with centres in the plane z = 0, kept
-  ``BASE_SPACING`` base diameters apart and completed on a fine grid of candidate points visited in
+  at least :func:`base_exclusion` apart and completed on a fine grid of candidate points visited in
   random order, so no gap is left through which a grain could sink or squeeze. A random base, not
   a lattice: a lattice can crystallise the flow into sliding layers.
 * Fill: RSA of the flowing grains at a loose solids fraction in horizontal slabs above the base:
@@ -19,14 +19,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Bed", "species_counts", "rough_base", "loose_fill", "build_bed", "SMALL", "LARGE", "BASE"]
+__all__ = ["Bed", "base_exclusion", "species_counts", "rough_base", "loose_fill", "build_bed", "SMALL", "LARGE", "BASE"]
 
 SMALL, LARGE, BASE = 1, 2, 3
 #: Solids fraction of the loose fill before settling (low enough that random insertion rarely fails).
 LOOSE_PHI = 0.15
-#: Closest approach of base centres, in base diameters: below 1, so the base grains overlap a little
-#: and no gap lets a grain sink between them far enough to squeeze through the base.
+#: Closest approach of base centres, as a fraction of min(d_base, (1 + d_base) / 2): the saturated
+#: base then has no hole as wide as the contact distance of a small grain with a base grain, so no
+#: grain can sink or squeeze through it.
 BASE_SPACING = 0.9
+
+
+def base_exclusion(diameter: float) -> float:
+    """Smallest distance between base centres for base grains of ``diameter``."""
+    return BASE_SPACING * min(diameter, 0.5 * (1.0 + diameter))
 #: Clearance in d between a fill grain and the base grains or the next slab.
 CLEARANCE = 0.05
 _MAX_TRIES = 2000
@@ -109,11 +115,12 @@ def rough_base(lx: float, ly: float, diameter: float, rng: np.random.Generator, 
     gx, gy = np.meshgrid(np.arange(0, lx, grid * diameter), np.arange(0, ly, grid * diameter))
     random_tries = rng.uniform(0, 1, (int(4 * lx * ly / diameter**2), 2)) * lengths
     grid_points = np.column_stack([gx.ravel(), gy.ravel()])[rng.permutation(gx.size)]
-    placed = np.empty((int(2 * lx * ly / (BASE_SPACING * diameter) ** 2) + 1, 3))
+    exclusion = base_exclusion(diameter)
+    placed = np.empty((int(2 * lx * ly / exclusion**2) + 1, 3))
     n = 0
     for xy in np.concatenate([random_tries, grid_points]):
         p = np.array([xy[0], xy[1], 0.0])
-        if n == 0 or _periodic_gap(placed[:n], p, lengths).min() >= BASE_SPACING * diameter:
+        if n == 0 or _periodic_gap(placed[:n], p, lengths).min() >= exclusion:
             placed[n] = p
             n += 1
     return placed[:n]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import operator
 import os
 import shlex
 import time
@@ -101,6 +102,37 @@ def _format_seconds(seconds: float) -> str:
     return f"{seconds // 3600:d}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
+_OPERATORS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq, "!=": operator.ne}
+
+
+class _Halts:
+    """The active ``fix ... halt N attribute operator value`` commands of a script.
+
+    A halt firing exactly at the end of a piece is invisible in the step count, so after each piece
+    the driver asks :meth:`fired` whether LAMMPS would have stopped the run there.
+    """
+
+    def __init__(self):
+        self.active: dict[str, tuple[int, str, str, float]] = {}
+
+    def track(self, command: str) -> None:
+        words = command.split()
+        if len(words) >= 8 and words[0] == "fix" and words[3] == "halt":
+            self.active[words[1]] = (int(words[4]), words[5], words[6], float(words[7]))
+        elif words[0] == "unfix":
+            self.active.pop(words[1], None)
+
+    def fired(self, lmp, step: int) -> bool:
+        for every, attribute, op, value in self.active.values():
+            if step % every == 0:
+                current = (
+                    lmp.extract_variable(attribute[2:]) if attribute.startswith("v_") else lmp.get_thermo(attribute)
+                )
+                if _OPERATORS[op](current, value):
+                    return True
+        return False
+
+
 class _Progress:
     """Rate and time-left bookkeeping of one ``run`` command."""
 
@@ -124,7 +156,7 @@ class _Progress:
             )
 
 
-def _run_segment(lmp, end: int, progress_steps: int, progress: _Progress) -> bool:
+def _run_segment(lmp, end: int, progress_steps: int, progress: _Progress, halts: _Halts) -> bool:
     """Run to step ``end``: a first part with full setup, the rest ``pre no``; False if halted."""
     step, first = int(lmp.get_thermo("step")), True
     while step < end or first:
@@ -133,12 +165,12 @@ def _run_segment(lmp, end: int, progress_steps: int, progress: _Progress) -> boo
         first = False
         step = int(lmp.get_thermo("step"))
         progress(step)
-        if step < target:
+        if step < target or halts.fired(lmp, step):
             return False
     return True
 
 
-def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool) -> None:
+def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool, halts: _Halts) -> None:
     """Execute a ``run`` command as LAMMPS would, in chunks of at most ``progress_steps``."""
     end, every, commands, upto = _parse_run(command, int(lmp.get_thermo("step")))
     progress = _Progress(lmp, "flow" if upto else "settle", end, dt, report)
@@ -146,7 +178,7 @@ def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool
     first = True
     while step < end or first:
         chunk_end = end if every is None else min(end, step + every)
-        completed = _run_segment(lmp, chunk_end, progress_steps, progress)
+        completed = _run_segment(lmp, chunk_end, progress_steps, progress, halts)
         for chunk_command in commands:
             lmp.command(chunk_command)
         step, first = int(lmp.get_thermo("step")), False
@@ -186,12 +218,14 @@ def execute(
     LammpsError
         With the LAMMPS message and the log path.
     """
+    halts = _Halts()
     for command in read_commands(script):
         try:
             if command.split()[0] == "run":
-                _run_chunked(lmp, command, progress_steps, dt, report)
+                _run_chunked(lmp, command, progress_steps, dt, report, halts)
             else:
                 lmp.command(command)
+                halts.track(command)
         except Exception as exc:  # the lammps module raises plain Exception
             if isinstance(exc, (LammpsError, ValueError)) or "ERROR" not in str(exc):
                 raise
