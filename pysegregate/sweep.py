@@ -17,14 +17,11 @@ from pysegregate.scene import SceneError, validate_scene
 
 __all__ = ["scene_id", "build_scenes", "stage_settings", "STAGE_SECTIONS"]
 
-# The scene sections each stage reads: a change in one of them reruns that stage (and what
-# depends on its outputs), a change elsewhere does not.
+# The scene sections each stage reads beyond name and mixture (the workflow writes them to the
+# stage's own scene file, so that a change elsewhere does not rerun the stage).
 STAGE_SECTIONS = {
     "dem": ("mixture", "flow", "dem"),
     "reduce": ("reduce",),
-    # calibration runs the continuum model, so it reads everything the model reads
-    "calibrate": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum", "continuum"),
-    "solve": ("mixture", "flow", "rheology", "segregation", "diffusion", "momentum", "continuum"),
 }
 
 

@@ -92,8 +92,10 @@ def test_each_scene_is_the_shared_sections_plus_its_sweep_point():
 def test_stage_settings_hold_only_the_sections_the_stage_reads():
     scene = next(iter(build_scenes(valid(read_config("config.yaml"))).values()))
     dem = stage_settings(scene, "dem")
-    assert set(dem) == set(STAGE_SECTIONS["dem"]) & set(scene)
-    assert "continuum" not in dem and "dem" not in stage_settings(scene, "solve")
+    assert set(dem) == set(STAGE_SECTIONS["dem"]) & set(scene) == {"mixture", "flow", "dem"}
+    assert dem["dem"] == scene["dem"]
+    scene["reduce"] = {"bin_width": 0.5}
+    assert stage_settings(scene, "reduce") == {"reduce": {"bin_width": 0.5}}
 
 
 def test_two_sweep_points_with_the_same_id_are_rejected():
@@ -184,7 +186,8 @@ def test_the_workflow_reports_a_bad_config_by_key(tmp_path):
 # ---------------------------------------------------------------------------------- dry runs
 
 
-PER_SCENE = ("scene_file", "dem", "reduce", "calibrate", "model_scene", "solve", "compare", "figures")
+PER_SCENE = ("scene_file", "dem_scene", "reduce_settings", "dem", "reduce", "calibrate", "model_scene",
+             "solve", "compare", "figures")
 PER_SWEEP = ("summary_table", "summary_figure", "all")
 
 

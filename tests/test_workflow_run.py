@@ -146,16 +146,20 @@ def edited(run, tmp_path, **changes):
     return path
 
 
+MODEL = {"calibrate": 2, "model_scene": 2, "solve": 2, "compare": 2, "figures": 2}
+SUMMARY = {"summary_table": 1, "summary_figure": 1, "all": 1}
+
+
 @pytest.mark.parametrize(
     "changes, rerun",
     [
         ({}, {}),
-        ({"analysis__compare": {"level": 0.8}}, {"compare": 2, "summary_table": 1, "summary_figure": 1}),
-        ({"scene__continuum": {"cells": 20}},
-         {"calibrate": 2, "model_scene": 2, "solve": 2, "compare": 2, "figures": 2}),
+        ({"analysis__compare": {"level": 0.8}}, {"compare": 2, **SUMMARY}),
+        ({"scene__continuum": {"cells": 20}}, {"scene_file": 2, **MODEL, **SUMMARY}),
         ({"scene__reduce": {"bin_width": 1.5}},
-         {"reduce": 2, "calibrate": 2, "model_scene": 2, "solve": 2, "compare": 2, "figures": 2}),
-        ({"scene__dem__run_time": 90.0}, {rule: 2 for rule in PER_SCENE if rule != "scene_file"}),
+         {"scene_file": 2, "reduce_settings": 2, "reduce": 2, **MODEL, **SUMMARY}),
+        ({"scene__dem__run_time": 90.0},
+         {"scene_file": 2, "dem_scene": 2, "dem": 2, "reduce": 2, **MODEL, **SUMMARY}),
     ],
     ids=["nothing", "compare", "continuum", "reduce", "dem"],
 )
@@ -164,13 +168,8 @@ def test_a_changed_setting_reruns_only_the_stages_that_read_it(run, tmp_path, ch
     proc = snakemake(run["dir"], "-n", "--configfile", str(config), configfile=None)
     if not changes:
         assert "Nothing to be done" in proc.stdout + proc.stderr
-        return
-    expected = dict(rerun)
-    if "summary_table" not in expected:
-        expected.update({"summary_table": 1, "summary_figure": 1})
-    expected.setdefault("scene_file", 2 if "scene" in next(iter(changes)) else 0)
-    expected = {rule: n for rule, n in expected.items() if n} | {"all": 1}
-    assert job_counts(proc.stdout) == expected
+    else:
+        assert job_counts(proc.stdout) == rerun
 
 
 def test_a_new_sweep_point_runs_only_its_own_chain(run, tmp_path):

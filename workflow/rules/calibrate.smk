@@ -5,11 +5,10 @@
 rule calibrate:
     input:
         fields=rules.reduce.output.fields,
-        scene=ancient(rules.scene_file.output.scene),
+        scene=rules.scene_file.output.scene,
     output:
         fit="results/{scene}/fit.yaml",
     params:
-        sections=sections("calibrate"),
         options=cli_options("calibrate"),
     log:
         "results/{scene}/logs/calibrate.log",

@@ -1,6 +1,5 @@
 # Config validation and the scene table shared by every rule.
 
-import json
 import os
 import re
 
@@ -20,12 +19,9 @@ wildcard_constraints:
     scene="|".join(map(re.escape, SCENE_IDS)),
 
 
-def sections(stage):
-    """Params function: the scene sections `stage` reads, so that editing them reruns it.
-
-    Given as JSON with sorted keys: reordering keys in the config is not a change.
-    """
-    return lambda wildcards: json.dumps(stage_settings(SCENES[wildcards.scene], stage), sort_keys=True)
+def stage_scene(scene, stage):
+    """The part of a scene that `stage` reads (with its name and mixture, to be a valid scene)."""
+    return {"name": scene, "mixture": SCENES[scene]["mixture"], **stage_settings(SCENES[scene], stage)}
 
 
 def cli_options(command):

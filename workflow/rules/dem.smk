@@ -11,11 +11,10 @@
 
 rule dem:
     input:
-        scene=ancient(rules.scene_file.output.dem),
+        scene=rules.dem_scene.output.scene,
     output:
         metadata="results/{scene}/dem/metadata.json",
     params:
-        sections=sections("dem"),
         outdir=lambda wildcards, output: os.path.dirname(output.metadata),
     threads: config["resources"]["dem_ranks"]
     resources:

@@ -5,13 +5,11 @@
 
 rule model_scene:
     input:
-        scene=ancient(rules.scene_file.output.scene),
+        scene=rules.scene_file.output.scene,
         fields=rules.reduce.output.fields,
         fit=rules.calibrate.output.fit,
     output:
         model="results/{scene}/model.yaml",
-    params:
-        sections=sections("solve"),
     log:
         "results/{scene}/logs/model_scene.log",
     conda:

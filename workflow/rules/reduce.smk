@@ -4,11 +4,10 @@
 rule reduce:
     input:
         metadata=rules.dem.output.metadata,
-        settings=ancient(rules.scene_file.output.reduce),
+        settings=rules.reduce_settings.output.scene,
     output:
         fields="results/{scene}/fields.nc",
     params:
-        sections=sections("reduce"),
         dem=lambda wildcards, input: os.path.dirname(input.metadata),
     threads: 1
     log:
