@@ -36,10 +36,6 @@ scene:
     dump_interval: 10.0
     checkpoint_interval: 100.0
     progress_interval: 50.0
-  continuum: {cells: 100}
-
-analysis:
-  window: {exclude_base: 1.0, exclude_surface: 1.5}
 
 resources:
   dem_ranks: 1                  # two DEM scenes run at once on two cores
