@@ -189,3 +189,11 @@ def test_scene_errors_name_the_key_and_the_rule(section, values, message):
     scene.setdefault(section, {}).update(values)
     with pytest.raises(SceneError, match=message):
         load_scene(scene)
+
+
+def test_end_time_is_reached_exactly_after_many_steps():
+    # regression: t accumulated over hundreds of steps once missed t_end by an ulp
+    t_end = 233688541.60919437
+    ds = solve(paper_scene(1.5, 0.61, "lnb", cells=10, t_end=t_end, n_out=10, rtol=2.4e-7, atol=4.2e-9))
+    assert_physical(ds, 0.61)
+    assert ds.time.values[-1] == t_end and ds.time.size == 10

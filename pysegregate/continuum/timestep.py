@@ -190,9 +190,14 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
             jac = system.jacobian(y)
             stats["jacobian_evaluations"] += 1
             fresh = True
-        h = min(h, out_t[-1] - t)
-        if t + h > t_end - 1e-12 * t_end:
-            h = t_end - t
+        # land exactly on the next output time or the end when within round-off of it
+        # (t + (t_out - t) may miss t_out by an ulp)
+        t_new = t + h
+        if abs(t_new - out_t[k]) <= 1e-12 * out_t[k]:
+            t_new = out_t[k]
+        if t_new > t_end - 1e-12 * t_end:
+            t_new = t_end
+        h = t_new - t
         if h <= 1e-14 * max(t, 1.0):
             raise RuntimeError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
         newton.factor(jac, h)
@@ -236,7 +241,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
         # outputs inside (t, t + h]
         pending = []
         j = k
-        while j < out_t.size and out_t[j] <= t + h:
+        while j < out_t.size and out_t[j] <= t_new:
             pending.append(_hermite(y, z0, y1, z1, h, (out_t[j] - t) / h))
             j += 1
         bad = next((i for i, yo in enumerate(pending) if not system.check(yo)), None)
@@ -246,7 +251,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
             continue
         states.extend(pending)
         k = j
-        t += h
+        t = t_new
         # curvature of the quadratic through y (at -h) and y1 with slope z1: next step's predictor
         previous = (y - y1 + z1 * h) / (h * h)
         y = y1
