@@ -15,6 +15,7 @@ stages:
       transient momentum coupled both ways, 1600 cells, rtol 1e-7 (doubling the cells from 800 moved
       y_com_L by 1e-5 d; rtol 1e-6 -> 1e-7 by 1e-5 d), H = 30 d, t = 0..20000 sqrt(d/g), 41 output times
     repeats: 3
+    timeout_s: 300
     reference: {continuum.cells: 1600, continuum.rtol: 1.0e-7, momentum.model: transient}
     knobs:
       continuum.cells: [25, 50, 100, 200, 400, 800]
@@ -37,10 +38,10 @@ stages:
     reference_note: >
       the paper's contact (kn = 2e5 m g/d, dt = 1e-4 sqrt(d/g), e = 0.88 for every pair: pair_style granular
       with coeff_restitution), on the smallest box this machine can afford for many runs: 5 d x 5 d base,
-      8 d layer, LNB start, 40 sqrt(d/g) of flow after the tilt, dumps every 2 sqrt(d/g), 3 seeds
+      8 d layer, LNB start, 40 sqrt(d/g) of flow after the tilt, dumps every 2 sqrt(d/g), 3 seeds (other rows 2 seeds)
     scene:
       # the continuum check refuses angles outside the placeholder mu(I) range for the quasi-steady
-      # model; the transient model only warns, so DEM scenes at 18 and 33 degrees validate
+      # model; the transient model only warns, so DEM scenes at any angle validate
       momentum: {model: transient}
       mixture: {initial: lnb}
       flow: {height: 8.0}
@@ -51,7 +52,8 @@ stages:
         dump_interval: 2.0
         checkpoint_interval: 20.0
         progress_interval: 10.0
-    seeds: [1, 2, 3]
+    reference_seeds: [1, 2, 3]
+    seeds: [1, 2]
     workers: 2
     window: [1.0, 6.0]
     reference: {dem.contact.kn: 200000.0, dem.dt: 1.0e-4, dem.contact.model: granular}
@@ -62,10 +64,9 @@ stages:
         - {label: "5e3, dt 1e-3", set: {dem.contact.kn: 5000.0, dem.dt: 1.0e-3}}
       dem.contact.model: [hooke_history]
       base_area:
-        - {label: "7x7", set: {dem.box.x: 7.0, dem.box.y: 7.0}}
-      dem.layer_height: [12.0]
+        - {label: "6x6", set: {dem.box.x: 6.0, dem.box.y: 6.0}}
+      dem.layer_height: [10.0]
       dem.dump_interval: [10.0]
-      flow.angle_deg: [18.0, 33.0]
 presets:
   quick:
     description: >

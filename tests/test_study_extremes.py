@@ -115,3 +115,15 @@ def test_dem_outside_the_flowing_range_is_detected(tmp_path, angle, state):
     else:
         assert speed[-1] > 1.5 * speed[len(speed) // 2] > 0
     assert meta["counts"]["2"] > 0
+
+
+@pytest.mark.xfail(strict=True, reason="BUG (continuum transient, found by the study): with rtol = 1e-2 the coupled "
+                   "integrator needs more steps and far more Newton failures than with rtol = 1e-4 at 100 cells "
+                   "(318 steps, 358 Newton failures vs 104 and 9); at 200+ cells it runs for many minutes")
+def test_transient_looser_tolerance_is_not_more_expensive():
+    def steps(rtol):
+        scene = {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "momentum": {"model": "transient"},
+                 "continuum": {"cells": 100, "t_end": 20000.0, "n_out": 41, "rtol": rtol}}
+        return solve(scene).attrs["steps"]
+
+    assert steps(1e-2) <= steps(1e-4)

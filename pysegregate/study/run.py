@@ -32,7 +32,7 @@ log = logging.getLogger("pysegregate.study")
 #: Stages in the order they run, and the scene sections a preset setting belongs to.
 STAGES = {"continuum": ("continuum", "momentum"), "reduction": ("reduce",), "dem": ("dem",)}
 _STAGE_KEYS = {"scene", "reference", "knobs", "seeds", "window", "repeats", "synthetic", "truth", "nice", "timeout_s",
-               "keep_dumps", "reference_note", "workers"}
+               "keep_dumps", "reference_note", "workers", "reference_seeds"}
 
 
 def load_study(source: str | Path | Mapping) -> dict:
@@ -109,13 +109,15 @@ def _stage_rows(config: Mapping, stage: str, study_dir: Path) -> tuple[list[dict
     if stage == "reduction":
         settings["truth_scene"] = merge(config.get("scene", {}), settings.get("truth", {}))
     window = tuple(settings.get("window", (-np.inf, np.inf)))
+    seeds_of = {case.case_id: seeds for case in cases}
+    seeds_of[cases[0].case_id] = settings.get("reference_seeds", seeds)
     unique: dict = {}
     for case in cases:
-        for seed in seeds:
+        for seed in seeds_of[case.case_id]:
             unique.setdefault((case.case_id, seed), case)
     with ThreadPoolExecutor(max_workers=int(settings.get("workers", 1))) as pool:
         done = dict(zip(unique, pool.map(lambda key: _attempt(unique[key], key[1], study_dir, settings), unique)))
-    runs = {case.case_id: [done[(case.case_id, seed)] for seed in seeds] for case in cases}
+    runs = {case.case_id: [done[(case.case_id, seed)] for seed in seeds_of[case.case_id]] for case in cases}
     if any(isinstance(run, str) for run in runs[cases[0].case_id]):
         raise RuntimeError(f"the {stage} reference failed: {[r for r in runs[cases[0].case_id] if isinstance(r, str)]}")
     reference = [ds for ds, _ in runs[cases[0].case_id]]
@@ -125,12 +127,12 @@ def _stage_rows(config: Mapping, stage: str, study_dir: Path) -> tuple[list[dict
         failed = [run for run in runs[case.case_id] if isinstance(run, str)]
         if failed:
             rows.append({"stage": stage, "knob": case.knob, "value": case.label, "case_id": case.case_id, "is_reference": False,
-                         "n_seeds": len(seeds), "flow_state": "failed: " + failed[0]})
+                         "n_seeds": len(seeds_of[case.case_id]), "flow_state": "failed: " + failed[0]})
             continue
         results = [ds for ds, _ in runs[case.case_id]]
         costs = [cost for _, cost in runs[case.case_id]]
         row = {"stage": stage, "knob": case.knob, "value": case.label, "case_id": case.case_id,
-               "is_reference": case.case_id == cases[0].case_id, "n_seeds": len(seeds),
+               "is_reference": case.case_id == cases[0].case_id, "n_seeds": len(seeds_of[case.case_id]),
                "wall_time_s": float(np.mean([c["wall_time_s"] for c in costs])),
                "cost_count": float(np.mean([c["cost_count"] for c in costs])), "cost_unit": costs[0]["cost_unit"],
                **case_errors(results, reference, window)}
@@ -141,7 +143,7 @@ def _stage_rows(config: Mapping, stage: str, study_dir: Path) -> tuple[list[dict
             row.update({f"truth_{k}": v for k, v in case_errors(results, truth, window).items() if k.startswith("err_")})
         rows.append(row)
     note = settings.get("reference_note") or (f"{stage}: settings {settings.get('reference', {})} on the study scene, "
-                                              f"seeds {seeds}")
+                                              f"seeds {seeds_of[cases[0].case_id]}")
     return rows, note
 
 

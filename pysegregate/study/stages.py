@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import os
-import statistics
 import subprocess
 import sys
 import time
@@ -44,15 +44,38 @@ def _result(ds: xr.Dataset) -> xr.Dataset:
     return ds[[name for name in _KEEP if name in ds]].assign_attrs(scene=ds.attrs.get("scene", ""))
 
 
-def run_continuum(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset, dict]:
-    """Solve the case's scene ``repeats`` times; cost = median wall time and time steps."""
+def _solve_timed(scene: dict, repeats: int, path: Path) -> None:
+    """Solve ``repeats`` times; write the last result (with the wall times as attributes) to ``path``."""
     walls = []
-    for _ in range(int(settings.get("repeats", 1))):
+    for _ in range(repeats):
         start = time.perf_counter()
-        ds = solve(case.scene)
+        ds = solve(scene)
         walls.append(time.perf_counter() - start)
-    cost = {"wall_time_s": statistics.median(walls), "cost_count": int(ds.attrs["steps"]), "cost_unit": "time steps",
-            "rhs_evaluations": int(ds.attrs.get("rhs_evaluations", 0))}
+    write_netcdf(_result(ds).assign_attrs(steps=int(ds.attrs["steps"]), rhs_evaluations=int(ds.attrs.get("rhs_evaluations", 0)),
+                                          wall_times=walls), path)
+
+
+def run_continuum(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset, dict]:
+    """Solve the case's scene ``repeats`` times; cost = median wall time and time steps.
+
+    The solves run in a forked process that is killed after ``timeout_s`` seconds (default 600),
+    so a pathologically slow setting is reported (RuntimeError) instead of stalling the study.
+    """
+    path = run_dir / "solve.nc"
+    timeout = float(settings.get("timeout_s", 600))
+    proc = multiprocessing.get_context("fork").Process(target=_solve_timed, args=(case.scene, int(settings.get("repeats", 1)), path))
+    proc.start()
+    proc.join(timeout)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+        raise RuntimeError(f"continuum solve did not finish within timeout_s = {timeout:g} s")
+    if proc.exitcode:
+        raise RuntimeError(f"continuum solve failed (exit code {proc.exitcode})")
+    ds = read_netcdf(path)
+    path.unlink()
+    cost = {"wall_time_s": float(np.median(np.atleast_1d(ds.attrs["wall_times"]))),
+            "cost_count": int(ds.attrs["steps"]), "cost_unit": "time steps", "rhs_evaluations": int(ds.attrs["rhs_evaluations"])}
     return _result(ds), cost
 
 
