@@ -187,7 +187,8 @@ def test_with_keep_going_a_failing_scene_does_not_stop_the_others(run, tmp_path)
     broken, healthy = (work / "results" / sid for sid in SCENES)
     (broken / "prediction.nc").write_text("not a netCDF file\n")
     started = time.time()
-    proc = snakemake(work, "--cores", "2", "--keep-going", "--forcerun", "figures", check=False)
+    proc = snakemake(work, "--cores", "2", "--keep-going", "--forcerun", "figures", configfile="test.yaml",
+                     check=False)
     assert proc.returncode != 0
     assert (healthy / "figures" / "com.png").stat().st_mtime > started
     log = (broken / "logs" / "figures.log").read_text()
