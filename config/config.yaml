@@ -1,10 +1,13 @@
-# The embedded default: `snakemake --cores 2` runs it end to end on a 2-core laptop in about
-# 15 minutes or less (README). Keys: config/schema/config.schema.yaml.
+# The embedded default: `snakemake --cores 2` runs it end to end on a 2-core machine in under
+# 15 minutes (measured: 7 min 40 s for `pip install . && snakemake --cores 2`, on a 2-core machine
+# shared with other jobs; each DEM scene about 3.5 min on one core). Keys:
+# config/schema/config.schema.yaml.
 #
 # Three scenes, r = 2 from the three initial configurations, so that the DEM shows the paper's
-# result in minutes: from LNB and mixed the large grains' centre of mass rises (by about 4.7 d and
-# 2.5 d) and all three end near the same y_com_L (about 7.2 d). r = 2 segregates fastest of the
-# paper's size ratios; r = 1.25 and the full box are in config/paper.yaml.
+# result in minutes. Measured y_com_L of the large grains (d above the base; end = mean over the
+# last 10 % of the run): LNB 2.53 -> 7.19, mixed 4.73 -> 7.25, SNB 6.89 -> 7.21, i.e. rises of
+# 4.7 d and 2.5 d from LNB and mixed and the same final state within 0.06 d. r = 2 segregates
+# fastest of the paper's size ratios; r = 1.25 and the full box are in config/paper.yaml.
 #
 # Traded for speed, against the paper (config/paper.yaml):
 #   box 8 d x 8 d instead of 20 d x 20 d (about 400 grains instead of ~9000): noisier profiles,
