@@ -9,7 +9,8 @@ checkpoint by
 * ``python -m pysegregate.dem.worker`` and the same under ``mpiexec -n 2`` (the Python driver that
   ``pysegregate dem`` uses, with its progress reports).
 
-Each variant is timed ``--repeats`` times (wall clock of the whole process); the report gives
+Each variant is timed ``--repeats`` times (wall clock and CPU time of the whole process, CPU summed
+over the MPI ranks; on a shared machine the CPU time is the steadier number); the report gives
 medians, atom-steps per second (all atoms, base included: the base takes part in the neighbour
 lists and contacts), the driver overhead and the estimated wall time of the paper's scenes.
 
@@ -21,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -75,10 +78,16 @@ def bench_folder(prepared: Path, workdir: Path, scene: dict, steps: int) -> tupl
     return folder, counts
 
 
-def timed(cmd: list[str], cwd: Path) -> float:
-    started = time.perf_counter()
+def _child_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(cmd: list[str], cwd: Path) -> tuple[float, float]:
+    """Wall-clock and CPU seconds (summed over all processes, e.g. MPI ranks) of ``cmd``."""
+    started, cpu = time.perf_counter(), _child_cpu()
     subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - started
+    return time.perf_counter() - started, _child_cpu() - cpu
 
 
 def variants(folder: Path) -> dict[str, list[str]]:
@@ -115,15 +124,20 @@ def main() -> None:
         folder, counts = bench_folder(prepared, args.workdir, sized, steps)
         natoms = sum(counts.values())
         walls = {name: [] for name in variants(folder)}
+        cpus = {name: [] for name in variants(folder)}
         for _ in range(args.repeats):
             for name, cmd in variants(folder).items():
-                walls[name].append(timed(cmd, folder))
-        print(f"\n{natoms} atoms ({counts['3']} base), {steps} steps, median of {args.repeats}")
+                wall, cpu = timed(cmd, folder)
+                walls[name].append(wall)
+                cpus[name].append(cpu)
+        print(f"\n{natoms} atoms ({counts['3']} base), {steps} steps, median of {args.repeats}; "
+              f"1-min load average after the runs: {os.getloadavg()[0]:.1f}")
         for name, times in walls.items():
-            median = statistics.median(times)
+            median, cpu = statistics.median(times), statistics.median(cpus[name])
             rates[(size, name)] = natoms * steps / median
-            print(f"  {name:15s} {median:8.2f} s  {natoms * steps / median:10.3g} atom-steps/s")
-        startup = statistics.median(timed([sys.executable, "-c", STARTUP], folder) for _ in range(args.repeats))
+            print(f"  {name:15s} {median:8.2f} s wall {natoms * steps / median:10.3g} atom-steps/s, "
+                  f"{cpu:8.2f} s CPU {natoms * steps / cpu:10.3g} atom-steps per CPU second")
+        startup = statistics.median(timed([sys.executable, "-c", STARTUP], folder)[0] for _ in range(args.repeats))
         for ranks in ("serial", "2 ranks"):
             driver, lmp = statistics.median(walls[f"driver {ranks}"]), statistics.median(walls[f"lmp {ranks}"])
             print(f"  driver overhead ({ranks}): {100 * (driver / lmp - 1):+.1f} % with, "

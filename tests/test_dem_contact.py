@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from pysegregate.dem.checks import MIN_STEPS_PER_CONTACT
 from pysegregate.dem.contact import contact_time, damping_rate, hooke_restitution, pair_masses
 from pysegregate.dem.datafile import DENSITY
 from pysegregate.dem.driver import working_directory
@@ -36,13 +37,11 @@ def collide(tmp_path, scene, d1, d2, speed=1.0):
                 group flowing type 1 2
                 group base type 3
                 include in.model
-                velocity flowing set 0 0 0
             """)
             m1, m2 = d1**3, d2**3
             # centre-of-mass frame: relative speed `speed`
-            lmp.command(f"velocity flowing set NULL NULL NULL")
-            lmp.command(f"group a id 1")
-            lmp.command(f"group b id 2")
+            lmp.command("group a id 1")
+            lmp.command("group b id 2")
             lmp.command(f"velocity a set {speed * m2 / (m1 + m2)} 0 0")
             lmp.command(f"velocity b set {-speed * m1 / (m1 + m2)} 0 0")
             dt = scene["dem"]["dt"]
@@ -59,6 +58,11 @@ def collide(tmp_path, scene, d1, d2, speed=1.0):
 SCENES = {
     "paper-default": {"mixture": {"size_ratio": 2.0, "f_large": 0.5}},
     "quick-preset": apply_preset({"mixture": {"size_ratio": 2.0, "f_large": 0.5}}, "quick"),
+    # the coarsest time step the scene checks accept (1/20 of the small-small contact time)
+    "dt-limit": {
+        "mixture": {"size_ratio": 2.0, "f_large": 0.5},
+        "dem": {"contact": {"kn": 5.0e3}, "dt": 0.999 * contact_time(5.0e3, 0.5, 0.88) / MIN_STEPS_PER_CONTACT},
+    },
 }
 
 
