@@ -224,6 +224,16 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.0e-6
+      backend:
+        description: >
+          Implementation of the (quasi-steady) segregation solver. numpy is the readable
+          reference path; numba is the compiled fast path (same algorithm and steps, results
+          equal to round-off; built-in closures and flow models only, SceneError otherwise);
+          auto uses numba when it supports the scene and numpy otherwise. The path that ran is
+          the output attribute backend. The transient-momentum (coupled) solver always uses numpy.
+        type: string
+        enum: [auto, numpy, numba]
+        default: auto
   dem:
     $ref: dem.schema.yaml
   reduce:

@@ -98,12 +98,12 @@ class QuasiSteadyFlow:
         self.inertial_number = rheology.inertial_number(math.tan(angle))
         self.size_ratio = size_ratio
         self.tau = phi * RHO * math.sin(angle) * depth
-        self._gammadot_mono = self.inertial_number * np.sqrt(phi * math.cos(angle) * depth)
+        self.gammadot_mono = self.inertial_number * np.sqrt(phi * math.cos(angle) * depth)
 
     def state(self, f: np.ndarray) -> FlowState:
         """Flow for the cell composition ``f``."""
         dmix = 1.0 + (self.size_ratio - 1.0) * 0.5 * (f[1:] + f[:-1])
-        gammadot = self._gammadot_mono / dmix
+        gammadot = self.gammadot_mono / dmix
         return FlowState(gammadot, self.tau, -gammadot * (self.size_ratio - 1.0) / dmix)
 
     @classmethod

@@ -20,7 +20,7 @@ from pysegregate.continuum.grid import Grid
 from pysegregate.continuum.initial import initial_profile
 from pysegregate.continuum.timestep import integrate
 from pysegregate.io import write_netcdf
-from pysegregate.scene import dump_scene, validate_scene
+from pysegregate.scene import SceneError, dump_scene, validate_scene
 
 __all__ = ["solve", "write_prediction", "build_system", "output_times", "reference_time"]
 
@@ -67,7 +67,8 @@ def solve(scene: Mapping) -> xr.Dataset:
     xarray.Dataset
         ``f_L(time, y)``, ``y_com_L(time)``, ``y_com_S(time)``; attributes ``scene`` and the
         solver statistics (``steps``, ``jacobian_evaluations``, ...; ``steady_time`` when the
-        steady criterion was met).
+        steady criterion was met) and ``backend`` (``numpy`` or ``numba``, the path that ran; see
+        ``continuum.backend``).
     """
     scene = validate_scene(scene)
     if scene["momentum"]["model"] != "quasi_steady":  # transient momentum balance (issue #7)
@@ -80,15 +81,35 @@ def solve(scene: Mapping) -> xr.Dataset:
     steady_rate = None
     if settings["stop_at_steady"]:
         steady_rate = settings["steady_tol"] / reference_time(grid, system, f0)
-    run = integrate(system, f0, output_times(settings), settings["rtol"], settings["atol"], steady_rate)
-    return to_dataset(grid, run, scene)
+    run, backend = run_system(system, f0, output_times(settings), settings, steady_rate)
+    return to_dataset(grid, run, scene, backend)
 
 
-def to_dataset(grid: Grid, run, scene: dict) -> xr.Dataset:
+def run_system(system: SegregationSystem, f0, times, settings: dict, steady_rate):
+    """Integrate with the backend ``settings["backend"]`` asks for; return (trajectory, backend).
+
+    ``auto`` takes the compiled path (:mod:`~.fast`) when it supports the system's closures and
+    flow model, the numpy reference path otherwise; ``numba`` insists on the compiled path.
+    """
+    args = (f0, times, settings["rtol"], settings["atol"], steady_rate)
+    if settings["backend"] != "numpy":
+        from pysegregate.continuum.fast import fast_model, integrate_fast
+
+        model = fast_model(system)
+        if model is not None:
+            return integrate_fast(model, *args), "numba"
+        if settings["backend"] == "numba":
+            raise SceneError(
+                "'continuum.backend' = numba supports only the built-in closures and the "
+                "quasi-steady flow; use auto or numpy for this scene")
+    return integrate(system, *args), "numpy"
+
+
+def to_dataset(grid: Grid, run, scene: dict, backend: str = "numpy") -> xr.Dataset:
     """Pack a :class:`~.timestep.Trajectory` into the netCDF-contract dataset."""
     f = run.states
     attrs = {"scene": dump_scene(scene), "solver": "finite volume (van Leer, Gray-Thornton "
-             "splitting) + TR-BDF2 with error control", **run.stats}
+             "splitting) + TR-BDF2 with error control", "backend": backend, **run.stats}
     if run.steady_time is not None:
         attrs["steady_time"] = run.steady_time
     return xr.Dataset(

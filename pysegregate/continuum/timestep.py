@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import lapack
 
-__all__ = ["integrate", "Trajectory"]
+__all__ = ["integrate", "check_inputs", "Trajectory"]
 
 GAMMA = 2.0 - math.sqrt(2.0)
 D = GAMMA / 2.0
@@ -158,13 +158,19 @@ def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None) -
         return _integrate(system, y0, output_times, rtol, atol, steady_rate, h0)
 
 
-def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Trajectory:
+def check_inputs(y0, output_times, check) -> tuple[np.ndarray, np.ndarray]:
+    """Output times and initial state as float arrays; ValueError if either is unusable."""
     out_t = np.asarray(output_times, dtype=float)
     if out_t.ndim != 1 or out_t.size == 0 or out_t[0] < 0 or np.any(np.diff(out_t) <= 0):
         raise ValueError("output_times must be a non-empty, strictly increasing list of times >= 0")
     y = np.array(y0, dtype=float)
-    if not system.check(y):
+    if not check(y):
         raise ValueError("the initial state fails the system's check (bounds)")
+    return out_t, y
+
+
+def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Trajectory:
+    out_t, y = check_inputs(y0, output_times, system.check)
     stats = dict.fromkeys(
         ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
          "rhs_evaluations", "jacobian_evaluations"), 0)

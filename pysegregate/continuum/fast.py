@@ -1,0 +1,418 @@
+"""Compiled fast path (numba) of the segregation solver: the whole TR-BDF2 run in one call.
+
+The readable numpy implementation (:mod:`~.discretisation`, :mod:`~.timestep`) is the
+*reference path*; this module re-implements the same algorithm, operation for operation, as
+numba kernels: the face closures and flow state, the van Leer / Gray-Thornton right-hand side,
+its exact penta-diagonal Jacobian, a banded LU with partial pivoting (the unblocked algorithm of
+LAPACK's ``dgbtf2``/``dgbtrs``) and the step loop of :func:`~.timestep.integrate` (simplified
+Newton with the same predictors and acceptance rules, the embedded error estimate, the step-size
+control, landing on output times, Hermite outputs, the steady-state stop). The two paths take the
+same steps and agree to round-off; ``tests/test_continuum_fast.py`` checks that, so any change of
+the algorithm must be made in both.
+
+Supported (:func:`fast_model` returns None otherwise, and :func:`~.solve.solve` falls back to the
+reference path): the built-in closures ``ConstantSegregation``, ``ParticleForceSegregation``,
+``ConstantDiffusion``, ``ShearRateDiffusion`` and either no flow model or ``QuasiSteadyFlow``.
+Kernels are compiled with ``cache=True`` (once per machine, a few seconds) and
+``error_model="numpy"`` (IEEE arithmetic, no Python exceptions inside the loop).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from pysegregate.continuum import timestep as ts
+from pysegregate.continuum.closures import (
+    ConstantDiffusion,
+    ConstantSegregation,
+    ParticleForceSegregation,
+    ShearRateDiffusion,
+)
+from pysegregate.continuum.discretisation import BOUND_TOL
+from pysegregate.continuum.flow import QuasiSteadyFlow
+
+__all__ = ["fast_model", "integrate_fast"]
+
+_JIT = dict(cache=True, error_model="numpy", nogil=True)
+_STATS = ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
+          "rhs_evaluations", "jacobian_evaluations")
+_KL = _KU = 2
+_GAMMA, _D, _W_G, _W_0, _ERR = ts.GAMMA, ts.D, ts.W_G, ts.W_0, ts.ERR
+_NEWTON_TOL, _NEWTON_MAXITER, _POLISH_TOL, _FIRST_SAFETY = (
+    ts.NEWTON_TOL, ts.NEWTON_MAXITER, ts.POLISH_TOL, ts.FIRST_SAFETY)
+_OK, _UNDERFLOW, _SINGULAR = 0, 1, 2
+
+
+def fast_model(system):
+    """The kernel parameters of a :class:`~.discretisation.SegregationSystem`, or None.
+
+    Returns ``(dy, seg_kind, seg_a, seg_b, dif_kind, dif_a, dif_b, flow_kind, r, gammadot_mono,
+    tau)`` (kinds: 0 constant, 1 particle_force / shear_rate; flow 0 none, 1 quasi-steady), or
+    None if a closure or the flow model is not one the kernels implement.
+    """
+    op, flow = system.operator, system.flow
+    seg, dif = op.segregation, op.diffusion
+    empty = np.zeros(op.grid.cells - 1)
+    if type(seg) is ConstantSegregation:
+        seg_params = (0, float(seg.q), 0.0)
+    elif type(seg) is ParticleForceSegregation:
+        seg_params = (1, float(seg.prefactor), float(seg.k))
+    else:
+        return None
+    if type(dif) is ConstantDiffusion:
+        dif_params = (0, float(dif.D), 0.0)
+    elif type(dif) is ShearRateDiffusion:
+        dif_params = (1, float(dif.b), float(dif.size_ratio))
+    else:
+        return None
+    if flow is None:
+        if seg_params[0] or dif_params[0]:
+            return None
+        flow_params = (0, 1.0, empty, empty)
+    elif type(flow) is QuasiSteadyFlow:
+        flow_params = (1, float(flow.size_ratio), np.ascontiguousarray(flow.gammadot_mono, float),
+                       np.ascontiguousarray(flow.tau, float))
+    else:
+        return None
+    return (float(op.grid.dy), *seg_params, *dif_params, *flow_params)
+
+
+def integrate_fast(model, y0, output_times, rtol, atol, steady_rate=None, h0=None) -> ts.Trajectory:
+    """:func:`~.timestep.integrate` for the system described by ``model`` (see :func:`fast_model`).
+
+    Same arguments (``model`` instead of ``system``), results and errors as the reference path.
+    """
+    out_t, y = ts.check_inputs(y0, output_times, _check)
+    states, count, kept, steady_time, stats, status, t, h = _run(
+        y, out_t, float(rtol), float(atol), -1.0 if steady_rate is None else float(steady_rate),
+        np.nan if h0 is None else float(h0), model)
+    if status == _UNDERFLOW:
+        raise RuntimeError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
+    if status == _SINGULAR:
+        raise RuntimeError("singular Newton matrix (banded LU, zero pivot)")
+    return ts.Trajectory(out_t[:kept][:count], states[:count].copy(),
+                         None if np.isnan(steady_time) else float(steady_time),
+                         {name: int(value) for name, value in zip(_STATS, stats)})
+
+
+@njit(**_JIT)
+def _check(f):
+    """The bounds check of :meth:`~.discretisation.SegregationSystem.check`."""
+    return f.min() >= -BOUND_TOL and f.max() <= 1.0 + BOUND_TOL
+
+
+@njit(**_JIT)
+def _face_closures(f, model):
+    """(w, dw/df, D, dD/df) at the interior faces, as the closures and the flow state give them."""
+    (_, seg_kind, seg_a, seg_b, dif_kind, dif_a, dif_b, flow_kind, r, gmono, tau) = model
+    m = f.size - 1
+    w, dw, d, dd = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for i in range(m):
+        mean = 0.5 * (f[i] + f[i + 1])
+        g = dg = 0.0
+        if flow_kind == 1:
+            dmix = 1.0 + (r - 1.0) * 0.5 * (f[i + 1] + f[i])
+            g = gmono[i] / dmix
+            dg = -g * (r - 1.0) / dmix
+        if seg_kind == 0:
+            w[i], dw[i] = seg_a, 0.0
+        else:
+            shape = seg_a * (1.0 + seg_b * mean) / tau[i]
+            w[i] = shape * g
+            dw[i] = seg_a * seg_b / tau[i] * g + shape * dg
+        if dif_kind == 0:
+            d[i], dd[i] = dif_a, 0.0
+        else:
+            dm = 1.0 + (dif_b - 1.0) * mean
+            d[i] = dif_a * g * (dm * dm)
+            dd[i] = 2.0 * dif_a * g * dm * (dif_b - 1.0) + dif_a * (dm * dm) * dg
+    return w, dw, d, dd
+
+
+@njit(**_JIT)
+def _slopes(f):
+    """Van Leer slopes s and ds/da, ds/db per cell (zero in the two boundary cells)."""
+    n = f.size
+    s, da, db = np.zeros(n), np.zeros(n), np.zeros(n)
+    for j in range(1, n - 1):
+        a, b = f[j] - f[j - 1], f[j + 1] - f[j]
+        ab = a * b
+        if ab > 0.0:
+            total = a + b
+            s[j] = 2.0 * ab / total
+            ra, rb = a / total, b / total
+            da[j], db[j] = 2.0 * rb * rb, 2.0 * ra * ra
+    return s, da, db
+
+
+@njit(**_JIT)
+def _rhs(f, model, out):
+    """df/dt of :meth:`~.discretisation.SegregationOperator.rhs`, written into ``out``."""
+    dy = model[0]
+    n = f.size
+    w, _, d, _ = _face_closures(f, model)
+    s = _slopes(f)[0]
+    inv = 1.0 / dy
+    below = 0.0  # flux through the face below the current cell
+    for i in range(n - 1):
+        flux = w[i] * (f[i] + 0.5 * s[i]) * (1.0 - (f[i + 1] - 0.5 * s[i + 1])) \
+            - (d[i] / dy) * (f[i + 1] - f[i])
+        out[i] = (below - flux) * inv
+        below = flux
+    out[n - 1] = below * inv
+    return out
+
+
+@njit(**_JIT)
+def _jacobian(f, model):
+    """The (5, n) banded Jacobian of :meth:`~.discretisation.SegregationOperator.jacobian`."""
+    dy = model[0]
+    n = f.size
+    w, dw, d, dd = _face_closures(f, model)
+    s, sa, sb = _slopes(f)
+    ab = np.zeros((5, n))
+    dy2 = dy**2
+    for i in range(n - 1):
+        lower = f[i] + 0.5 * s[i]
+        upper = f[i + 1] - 0.5 * s[i + 1]
+        grad = (f[i + 1] - f[i]) / dy
+        d_lower = w[i] * (1.0 - upper) / dy
+        d_upper = -w[i] * lower / dy
+        d_mean = 0.5 * (dw[i] * lower * (1.0 - upper) - dd[i] * grad) / dy
+        c_m1, c_0, c_1, c_2 = 0.0, d_lower + (d_mean + d[i] / dy2), d_upper + d_mean - d[i] / dy2, 0.0
+        if i >= 1:
+            c_m1 -= 0.5 * d_lower * sa[i]
+            c_0 += 0.5 * d_lower * (sa[i] - sb[i])
+            c_1 += 0.5 * d_lower * sb[i]
+        if i <= n - 3:
+            c_0 += 0.5 * d_upper * sa[i + 1]
+            c_1 -= 0.5 * d_upper * (sa[i + 1] - sb[i + 1])
+            c_2 -= 0.5 * d_upper * sb[i + 1]
+        # dF_i / df_{i+m} enters row i + 1 with + and row i with - (band row = 2 + row - col)
+        if i >= 1:
+            ab[4, i - 1] += c_m1
+            ab[3, i - 1] -= c_m1
+        ab[3, i] += c_0
+        ab[2, i] -= c_0
+        ab[2, i + 1] += c_1
+        ab[1, i + 1] -= c_1
+        if i <= n - 3:
+            ab[1, i + 2] += c_2
+            ab[0, i + 2] -= c_2
+    return ab
+
+
+@njit(**_JIT)
+def _factor(jac, h, lu, piv):
+    """Banded LU with partial pivoting of M = I - D h J into ``lu`` (LAPACK gbtrf layout).
+
+    Returns 0, or j + 1 if the pivot of column j is zero.
+    """
+    kl, ku = _KL, _KU
+    n = jac.shape[1]
+    kv = kl + ku  # row of the diagonal in ``lu``
+    lu[:] = 0.0
+    for band in range(kl + ku + 1):
+        for j in range(n):
+            lu[kl + band, j] = (-_D * h) * jac[band, j]
+    for j in range(n):
+        lu[kv, j] += 1.0
+    for j in range(n):
+        km = min(kl, n - 1 - j)
+        p = 0
+        big = abs(lu[kv, j])
+        for i in range(1, km + 1):
+            if abs(lu[kv + i, j]) > big:
+                big, p = abs(lu[kv + i, j]), i
+        piv[j] = j + p
+        if lu[kv + p, j] == 0.0:
+            return j + 1
+        last = min(j + kl + ku, n - 1)
+        if p != 0:
+            for c in range(j, last + 1):
+                top, bottom = kv + j - c, kv + j + p - c
+                lu[top, c], lu[bottom, c] = lu[bottom, c], lu[top, c]
+        inv = 1.0 / lu[kv, j]
+        for i in range(1, km + 1):
+            lu[kv + i, j] *= inv
+        for c in range(j + 1, last + 1):
+            pivot_row = lu[kv + j - c, c]
+            if pivot_row != 0.0:
+                for i in range(1, km + 1):
+                    lu[kv + j + i - c, c] -= lu[kv + i, j] * pivot_row
+    return 0
+
+
+@njit(**_JIT)
+def _lu_solve(lu, piv, b):
+    """M^{-1} b from :func:`_factor` (a new array)."""
+    kl, ku = _KL, _KU
+    kv = kl + ku
+    n = b.size
+    x = b.copy()
+    for j in range(n):
+        p = piv[j]
+        if p != j:
+            x[j], x[p] = x[p], x[j]
+        for i in range(1, min(kl, n - 1 - j) + 1):
+            x[j + i] -= lu[kv + i, j] * x[j]
+    for j in range(n - 1, -1, -1):
+        if x[j] != 0.0:
+            x[j] /= lu[kv, j]
+            temp = x[j]
+            for i in range(max(0, j - kv), j):
+                x[i] -= temp * lu[kv + i - j, j]
+    return x
+
+
+@njit(**_JIT)
+def _newton(c, guess, dh, scale, tol, model, lu, piv, quadratic, stats, x):
+    """Simplified Newton of x - dh R(x) = c (see ``timestep._Newton.solve``); True if converged.
+
+    ``x`` receives the iterate; ``quadratic[0]`` is the convergence constant (< 0: none yet).
+    """
+    z = np.empty(c.size)
+    x[:] = guess
+    previous = -1.0
+    for _ in range(_NEWTON_MAXITER):
+        _rhs(x, model, z)
+        stats[5] += 1
+        stats[4] += 1
+        delta = _lu_solve(lu, piv, c + dh * z - x)
+        x += delta
+        size = np.max(np.abs(delta) / scale)
+        if not np.isfinite(size):
+            return False
+        if previous < 0.0:
+            if quadratic[0] >= 0.0 and quadratic[0] * size * size < _FIRST_SAFETY * tol:
+                return True
+        else:
+            rate = size / previous if previous > 0 else 0.0
+            if rate >= 0.9:
+                return False
+            if previous > 0:
+                quadratic[0] = max(size / (previous * previous), 1e-3)
+            if size * rate / (1.0 - rate) < tol:
+                return True
+        previous = size
+    return False
+
+
+@njit(**_JIT)
+def _hermite(y0, z0, y1, z1, h, s):
+    """Cubic Hermite interpolant at fraction s of the step."""
+    h00 = (1 + 2 * s) * (1 - s) ** 2
+    h10 = s * (1 - s) ** 2
+    h01 = s * s * (3 - 2 * s)
+    h11 = s * s * (s - 1)
+    return h00 * y0 + h01 * y1 + h * (h10 * z0 + h11 * z1)
+
+
+@njit(**_JIT)
+def _run(y, out_t, rtol, atol, steady_rate, h0, model):
+    """The step loop of ``timestep._integrate``; steady_rate < 0 and h0 = nan mean "not given".
+
+    Returns (states, count, kept outputs, steady_time or nan, stats, status, t, h).
+    """
+    n, n_out = y.size, out_t.size
+    states = np.empty((n_out, n))
+    stats = np.zeros(7, np.int64)  # in the order of _STATS
+    lu, piv = np.empty((2 * _KL + _KU + 1, n)), np.empty(n, np.int64)
+    quadratic = np.array([-1.0])
+    yg, y1, polished = np.empty(n), np.empty(n), np.empty(n)
+    z0 = np.empty(n)
+    k = 0
+    while k < n_out and out_t[k] == 0.0:
+        states[k] = y
+        k += 1
+    t, t_end = 0.0, out_t[-1]
+    _rhs(y, model, z0)
+    stats[5] += 1
+    if np.isnan(h0):
+        scale = atol + rtol * np.abs(y)
+        rate = np.max(np.abs(z0) / scale)
+        h0 = 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
+    h = min(h0, t_end)
+    steady_time = np.nan
+    jac = np.empty((5, n))
+    need_jac, fresh, have_previous = True, True, False
+    previous, zg, rhs_1 = np.empty(n), np.empty(n), np.empty(n)
+    while k < n_out:
+        if need_jac:
+            jac = _jacobian(y, model)
+            stats[6] += 1
+            need_jac, fresh = False, True
+        t_new = t + h
+        if abs(t_new - out_t[k]) <= 1e-12 * out_t[k]:
+            t_new = out_t[k]
+        if t_new > t_end - 1e-12 * t_end:
+            t_new = t_end
+        h = t_new - t
+        if h <= 1e-14 * max(t, 1.0):
+            return states, k, n_out, steady_time, stats, _UNDERFLOW, t, h
+        if _factor(jac, h, lu, piv) != 0:
+            return states, k, n_out, steady_time, stats, _SINGULAR, t, h
+        iterations = stats[4]
+        dh = _D * h
+        scale = atol + rtol * np.abs(y)
+        g = _GAMMA * h
+        guess = y + g * z0 + previous * (g * g) if have_previous else y + g * z0
+        ok = _newton(y + dh * z0, guess, dh, scale, _NEWTON_TOL, model, lu, piv, quadratic, stats, yg)
+        if ok:
+            zg = (yg - y) / dh - z0
+            rhs_1 = _W_G * yg + _W_0 * y
+            curvature = (zg * g - (yg - y)) / (g * g)
+            guess = y + (zg - 2.0 * curvature * g) * h + curvature * h * h
+            ok = _newton(rhs_1, guess, dh, scale, _NEWTON_TOL, model, lu, piv, quadratic, stats, y1)
+            if ok and not _check(y1):
+                if _newton(rhs_1, y1, dh, scale, _POLISH_TOL, model, lu, piv, quadratic, stats,
+                           polished):
+                    y1[:] = polished
+        if not ok:
+            stats[3] += 1
+            if fresh:
+                h *= 0.25
+            need_jac = True
+            continue
+        z1 = (y1 - rhs_1) / dh
+        est = _lu_solve(lu, piv, _ERR * h * (z0 / _GAMMA - zg / (_GAMMA * (1.0 - _GAMMA))
+                                             + z1 / (1.0 - _GAMMA)))
+        err = np.max(np.abs(est) / (atol + rtol * np.maximum(np.abs(y), np.abs(y1))))
+        if not err <= 1.0:
+            stats[1] += 1
+            h *= max(0.2, 0.9 * err ** (-1.0 / 3.0)) if np.isfinite(err) else 0.2
+            continue
+        if not _check(y1):
+            stats[2] += 1
+            h *= 0.5
+            continue
+        j = k
+        bad = -1
+        while j < n_out and out_t[j] <= t_new:
+            states[j] = _hermite(y, z0, y1, z1, h, (out_t[j] - t) / h)
+            if bad < 0 and not _check(states[j]):
+                bad = j
+            j += 1
+        if bad >= 0:
+            stats[2] += 1
+            h = out_t[bad] - t
+            continue
+        k = j
+        t = t_new
+        previous = (y - y1 + z1 * h) / (h * h)
+        have_previous = True
+        y = y1.copy()
+        stats[0] += 1
+        _rhs(y, model, z0)
+        stats[5] += 1
+        fresh = False
+        if stats[4] - iterations > 2:
+            need_jac = True
+        if steady_rate >= 0.0 and np.isnan(steady_time) and np.max(np.abs(z0)) < steady_rate:
+            steady_time = t
+            stop = np.searchsorted(out_t[:n_out], t, side="left")
+            if stop < n_out:
+                n_out = stop + 1
+        h *= min(5.0, 0.9 * err ** (-1.0 / 3.0)) if err > 0 else 5.0
+    return states, k, n_out, steady_time, stats, _OK, t, h
