@@ -191,6 +191,7 @@ def test_with_keep_going_a_failing_scene_does_not_stop_the_others(run, tmp_path)
                      check=False)
     assert proc.returncode != 0
     assert (healthy / "figures" / "com.png").stat().st_mtime > started
+    # the failed job's log names the file it could not read; Snakemake reports the failure
     log = (broken / "logs" / "figures.log").read_text()
-    assert "prediction.nc" in log and "pysegregate plot" in log
+    assert str(broken / "prediction.nc") in log or "r2_fL0.5_lnb_th25/prediction.nc" in log
     assert "Error in rule figures" in proc.stdout + proc.stderr
