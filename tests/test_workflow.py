@@ -123,7 +123,7 @@ BAD_CONFIGS = [
     (("analysis", "calibrate", "free"), ["alpha0"], "free"),
     (("analysis", "compare", "level"), 1.0, "level"),
     (("resources", "dem_ranks"), 0, "dem_ranks"),
-    (("resources", "mpiexec"), "", "mpiexec"),
+    (("resources", "cores"), 2, "cores"),
 ]
 
 # invalid only in the full scene check of pysegregate.load_scene (closure models, ranges)

@@ -161,13 +161,11 @@ properties:
     default: {}
     properties:
       dem_ranks:
-        description: MPI ranks (cores) of one DEM job; LAMMPS splits the box along the flow direction.
+        description: >
+          MPI ranks (cores) of one DEM job (`pysegregate dem --ranks`, which starts LAMMPS under the
+          mpich wheel's mpiexec; the box is split along x and y only). A cluster profile may set
+          the rule's `tasks` resource instead (profiles/slurm).
         type: integer
         minimum: 1
         maximum: 4096
         default: 1
-      mpiexec:
-        description: MPI launcher used when dem_ranks > 1 (mpiexec from the mpich wheel; srun on SLURM).
-        type: string
-        minLength: 1
-        default: mpiexec
