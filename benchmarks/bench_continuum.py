@@ -1,4 +1,5 @@
-"""Benchmark: the TR-BDF2 continuum solver against the method of lines with SciPy's BDF.
+"""Benchmark: the TR-BDF2 continuum solver (numpy reference and numba fast path) against the
+method of lines with SciPy's BDF.
 
 One transient solve of the constant-coefficient (Gray-Thornton) model on 200 cells from a
 large-near-base start to steady state (Pe = q H / D = 20, t = 0 to 3 H / q, 11 outputs). Both
@@ -8,6 +9,9 @@ reports the median CPU time over interleaved repeats, the max error of f_L again
 series at the outputs (space + time error) and against a tightly converged run of the same system
 (time error only), and the speed ratio at equal tolerance and at equal time error (BDF's cost
 interpolated log-log at our time error). CPU time, not wall time: the machine may be shared.
+The two TR-BDF2 paths take the same steps; the table gives the fast path's errors and the max
+difference between the paths. The numba compile time is measured first in a subprocess with an
+empty cache directory (cold JIT), then the first call of this process (loads the cache).
 
     python benchmarks/bench_continuum.py [--repeats 7] [--cells 200] [--pe 20]
 """
@@ -15,7 +19,11 @@ interpolated log-log at our time error). CPU time, not wall time: the machine ma
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -23,6 +31,7 @@ import scipy.sparse as sp
 from scipy.integrate import solve_ivp
 
 from pysegregate.continuum.exact import cole_hopf
+from pysegregate.continuum.fast import fast_model, integrate_fast
 from pysegregate.continuum.initial import initial_profile
 from pysegregate.continuum.solve import build_system, output_times
 from pysegregate.continuum.timestep import integrate
@@ -52,6 +61,25 @@ def exact_profiles(grid, times, sc) -> np.ndarray:
     ])
 
 
+def cold_compile_seconds(cells: int, pe: float) -> float:
+    """Wall seconds of the first fast-path solve in a fresh process with an empty numba cache."""
+    code = (f"import time; t = time.perf_counter(); import bench_continuum as b; b.first_call({cells}, {pe}); "
+            "print(time.perf_counter() - t)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run([sys.executable, "-c", code], env=env, cwd=os.path.dirname(__file__),
+                             capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[-1])
+
+
+def first_call(cells: int, pe: float) -> None:
+    """One fast-path solve of the benchmark scene (compiles or loads the kernels)."""
+    sc = scene(cells, pe)
+    grid, system = build_system(sc)
+    integrate_fast(fast_model(system), initial_profile(grid, "lnb", sc["mixture"]["f_large"]),
+                   output_times(sc["continuum"]), 1e-4, 1e-6)
+
+
 def cpu_median(funcs: dict, repeats: int) -> dict:
     """Median CPU seconds of each function, repeats interleaved."""
     samples = {name: [] for name in funcs}
@@ -69,50 +97,63 @@ def main() -> None:
     parser.add_argument("--cells", type=int, default=200)
     parser.add_argument("--pe", type=float, default=20.0)
     args = parser.parse_args()
+    cold = cold_compile_seconds(args.cells, args.pe)
+    start = time.perf_counter()
+    first_call(args.cells, args.pe)
+    warm = time.perf_counter() - start
     sc = scene(args.cells, args.pe)
     grid, system = build_system(sc)
+    model = fast_model(system)
     f0 = initial_profile(grid, "lnb", sc["mixture"]["f_large"])
     times = output_times(sc["continuum"])
     n = grid.cells
     sparsity = sp.diags([np.ones(n - abs(k)) for k in range(-2, 3)], range(-2, 3))
 
-    def ours(rtol, atol):
+    def numpy_path(rtol, atol):
         return integrate(system, f0, times, rtol, atol)
+
+    def numba_path(rtol, atol):
+        return integrate_fast(model, f0, times, rtol, atol)
 
     def bdf(rtol, atol):
         return solve_ivp(lambda t, f: system.rhs(f), (0.0, times[-1]), f0, method="BDF",
                          t_eval=times, rtol=rtol, atol=atol, jac_sparsity=sparsity)
 
     exact = exact_profiles(grid, times, sc)
-    reference = ours(1e-10, 1e-12).states[1:]
+    reference = numba_path(1e-10, 1e-12).states[1:]
     print(f"{n} cells, Pe = {args.pe:g}, LNB start to t = {times[-1]:g} (steady), 11 outputs; "
           f"CPU medians of {args.repeats} interleaved repeats")
+    print(f"numba first call: {cold:.1f} s cold (compile, empty cache), {warm:.2f} s warm (cache load)")
     print(f"space error floor (converged in time) max|f - exact| = {np.abs(reference - exact).max():.3e}")
-    print(f"{'rtol':>7} {'atol':>7} | {'TR-BDF2 ms':>10} {'steps':>5} {'jac':>4} {'err exact':>9} {'err time':>9}"
-          f" | {'BDF ms':>8} {'nfev':>5} {'err exact':>9} {'err time':>9} | ratio")
+    print(f"{'rtol':>7} {'atol':>7} | {'numpy ms':>8} {'numba ms':>8} {'steps':>5} {'jac':>4} {'err exact':>9}"
+          f" {'err time':>9} {'|nb-np|':>8} | {'BDF ms':>8} {'nfev':>5} {'err exact':>9} {'err time':>9}"
+          f" | BDF/numba numpy/numba")
     rows = []
     for rtol, atol in TOLERANCES:
-        cpu = cpu_median({"ours": lambda: ours(rtol, atol), "bdf": lambda: bdf(rtol, atol)}, args.repeats)
-        run, ref = ours(rtol, atol), bdf(rtol, atol)
-        ours_f, bdf_f = run.states[1:], ref.y.T[1:]
+        cpu = cpu_median({"numpy": lambda: numpy_path(rtol, atol), "numba": lambda: numba_path(rtol, atol),
+                          "bdf": lambda: bdf(rtol, atol)}, args.repeats)
+        run, slow, ref = numba_path(rtol, atol), numpy_path(rtol, atol), bdf(rtol, atol)
+        fast_f, bdf_f = run.states[1:], ref.y.T[1:]
         row = dict(
-            ours_ms=1e3 * cpu["ours"], bdf_ms=1e3 * cpu["bdf"],
-            ours_exact=np.abs(ours_f - exact).max(), bdf_exact=np.abs(bdf_f - exact).max(),
-            ours_time=np.abs(ours_f - reference).max(), bdf_time=np.abs(bdf_f - reference).max(),
+            numpy_ms=1e3 * cpu["numpy"], numba_ms=1e3 * cpu["numba"], bdf_ms=1e3 * cpu["bdf"],
+            fast_exact=np.abs(fast_f - exact).max(), bdf_exact=np.abs(bdf_f - exact).max(),
+            fast_time=np.abs(fast_f - reference).max(), bdf_time=np.abs(bdf_f - reference).max(),
+            paths=np.abs(run.states - slow.states).max(),
         )
         rows.append(row)
-        print(f"{rtol:7.0e} {atol:7.0e} | {row['ours_ms']:10.2f} {run.stats['steps']:5d} "
-              f"{run.stats['jacobian_evaluations']:4d} {row['ours_exact']:9.2e} {row['ours_time']:9.2e} | "
-              f"{row['bdf_ms']:8.2f} {ref.nfev:5d} {row['bdf_exact']:9.2e} {row['bdf_time']:9.2e} | "
-              f"{row['bdf_ms'] / row['ours_ms']:5.2f}")
+        print(f"{rtol:7.0e} {atol:7.0e} | {row['numpy_ms']:8.2f} {row['numba_ms']:8.2f} {run.stats['steps']:5d} "
+              f"{run.stats['jacobian_evaluations']:4d} {row['fast_exact']:9.2e} {row['fast_time']:9.2e} "
+              f"{row['paths']:8.1e} | {row['bdf_ms']:8.2f} {ref.nfev:5d} {row['bdf_exact']:9.2e} "
+              f"{row['bdf_time']:9.2e} | {row['bdf_ms'] / row['numba_ms']:9.1f} "
+              f"{row['numpy_ms'] / row['numba_ms']:11.1f}")
     # equal time error: BDF's cost at our time error, interpolated in log-log
     bdf_err = np.log([r["bdf_time"] for r in rows])
     bdf_ms = np.log([r["bdf_ms"] for r in rows])
     order = np.argsort(bdf_err)
     for (rtol, atol), r in zip(TOLERANCES, rows):
-        cost = np.exp(np.interp(np.log(r["ours_time"]), bdf_err[order], bdf_ms[order]))
-        print(f"equal time error {r['ours_time']:.2e} (our rtol {rtol:.0e}): BDF {cost:.2f} ms vs "
-              f"{r['ours_ms']:.2f} ms, ratio {cost / r['ours_ms']:.2f}")
+        cost = np.exp(np.interp(np.log(r["fast_time"]), bdf_err[order], bdf_ms[order]))
+        print(f"equal time error {r['fast_time']:.2e} (our rtol {rtol:.0e}): BDF {cost:.2f} ms vs numba "
+              f"{r['numba_ms']:.2f} ms, ratio {cost / r['numba_ms']:.1f}")
 
 
 if __name__ == "__main__":

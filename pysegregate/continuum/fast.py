@@ -204,19 +204,21 @@ def _jacobian(f, model):
 
 
 @njit(**_JIT)
-def _factor(jac, h, lu, piv):
+def _factor(jac, h, lu, piv, inv_diag):
     """Banded LU with partial pivoting of M = I - D h J into ``lu`` (LAPACK gbtrf layout).
 
+    ``lu`` has shape (7, n) and is best column-major (a column's band is then contiguous);
+    ``inv_diag`` receives the reciprocals of U's diagonal (the solves multiply by them).
     Returns 0, or j + 1 if the pivot of column j is zero.
     """
     kl, ku = _KL, _KU
     n = jac.shape[1]
     kv = kl + ku  # row of the diagonal in ``lu``
-    lu[:] = 0.0
-    for band in range(kl + ku + 1):
-        for j in range(n):
-            lu[kl + band, j] = (-_D * h) * jac[band, j]
     for j in range(n):
+        for band in range(kl):
+            lu[band, j] = 0.0
+        for band in range(kl + ku + 1):
+            lu[kl + band, j] = (-_D * h) * jac[band, j]
         lu[kv, j] += 1.0
     for j in range(n):
         km = min(kl, n - 1 - j)
@@ -233,7 +235,7 @@ def _factor(jac, h, lu, piv):
             for c in range(j, last + 1):
                 top, bottom = kv + j - c, kv + j + p - c
                 lu[top, c], lu[bottom, c] = lu[bottom, c], lu[top, c]
-        inv = 1.0 / lu[kv, j]
+        inv = inv_diag[j] = 1.0 / lu[kv, j]
         for i in range(1, km + 1):
             lu[kv + i, j] *= inv
         for c in range(j + 1, last + 1):
@@ -245,12 +247,11 @@ def _factor(jac, h, lu, piv):
 
 
 @njit(**_JIT)
-def _lu_solve(lu, piv, b):
-    """M^{-1} b from :func:`_factor` (a new array)."""
+def _lu_solve(lu, piv, inv_diag, x):
+    """Overwrite ``x`` with M^{-1} x, M factorised by :func:`_factor`; return ``x``."""
     kl, ku = _KL, _KU
     kv = kl + ku
-    n = b.size
-    x = b.copy()
+    n = x.size
     for j in range(n):
         p = piv[j]
         if p != j:
@@ -258,31 +259,36 @@ def _lu_solve(lu, piv, b):
         for i in range(1, min(kl, n - 1 - j) + 1):
             x[j + i] -= lu[kv + i, j] * x[j]
     for j in range(n - 1, -1, -1):
-        if x[j] != 0.0:
-            x[j] /= lu[kv, j]
-            temp = x[j]
-            for i in range(max(0, j - kv), j):
-                x[i] -= temp * lu[kv + i - j, j]
+        temp = x[j] = x[j] * inv_diag[j]
+        for i in range(max(0, j - kv), j):
+            x[i] -= temp * lu[kv + i - j, j]
     return x
 
 
 @njit(**_JIT)
-def _newton(c, guess, dh, scale, tol, model, lu, piv, quadratic, stats, x):
+def _newton(c, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats, x, work):
     """Simplified Newton of x - dh R(x) = c (see ``timestep._Newton.solve``); True if converged.
 
-    ``x`` receives the iterate; ``quadratic[0]`` is the convergence constant (< 0: none yet).
+    ``x`` receives the iterate, ``work`` is scratch; ``quadratic[0]`` is the convergence
+    constant (< 0: none yet).
     """
-    z = np.empty(c.size)
+    n = c.size
     x[:] = guess
     previous = -1.0
     for _ in range(_NEWTON_MAXITER):
-        _rhs(x, model, z)
+        _rhs(x, model, work)
         stats[5] += 1
         stats[4] += 1
-        delta = _lu_solve(lu, piv, c + dh * z - x)
-        x += delta
-        size = np.max(np.abs(delta) / scale)
-        if not np.isfinite(size):
+        for i in range(n):
+            work[i] = c[i] + dh * work[i] - x[i]
+        delta = _lu_solve(lu, piv, inv_diag, work)
+        size, finite = 0.0, True
+        for i in range(n):
+            x[i] += delta[i]
+            ratio = abs(delta[i]) / scale[i]
+            finite = finite and np.isfinite(ratio)
+            size = max(size, ratio)
+        if not finite:
             return False
         if previous < 0.0:
             if quadratic[0] >= 0.0 and quadratic[0] * size * size < _FIRST_SAFETY * tol:
@@ -310,18 +316,34 @@ def _hermite(y0, z0, y1, z1, h, s):
 
 
 @njit(**_JIT)
+def _scaled_max(x, atol, rtol, y, y1):
+    """max_i |x_i| / (atol + rtol max(|y_i|, |y1_i|)), nan if any term is nan (as np.max)."""
+    out = 0.0
+    for i in range(x.size):
+        q = abs(x[i]) / (atol + rtol * max(abs(y[i]), abs(y1[i])))
+        if np.isnan(q):
+            return np.nan
+        out = max(out, q)
+    return out
+
+
+@njit(**_JIT)
 def _run(y, out_t, rtol, atol, steady_rate, h0, model):
     """The step loop of ``timestep._integrate``; steady_rate < 0 and h0 = nan mean "not given".
 
-    Returns (states, count, kept outputs, steady_time or nan, stats, status, t, h).
+    The vector formulas of the reference are written as loops over the cells (no temporaries),
+    with the same operations in the same order. Returns (states, count, kept outputs,
+    steady_time or nan, stats, status, t, h).
     """
     n, n_out = y.size, out_t.size
+    y = y.copy()
     states = np.empty((n_out, n))
     stats = np.zeros(7, np.int64)  # in the order of _STATS
-    lu, piv = np.empty((2 * _KL + _KU + 1, n)), np.empty(n, np.int64)
+    lu, piv, inv_diag = np.empty((n, 2 * _KL + _KU + 1)).T, np.empty(n, np.int64), np.empty(n)
     quadratic = np.array([-1.0])
-    yg, y1, polished = np.empty(n), np.empty(n), np.empty(n)
-    z0 = np.empty(n)
+    z0, zg, z1, yg, y1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    c, guess, rhs_1, previous = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    scale, est, polished, work = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     k = 0
     while k < n_out and out_t[k] == 0.0:
         states[k] = y
@@ -330,14 +352,13 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model):
     _rhs(y, model, z0)
     stats[5] += 1
     if np.isnan(h0):
-        scale = atol + rtol * np.abs(y)
+        scale[:] = atol + rtol * np.abs(y)
         rate = np.max(np.abs(z0) / scale)
         h0 = 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
     h = min(h0, t_end)
     steady_time = np.nan
     jac = np.empty((5, n))
     need_jac, fresh, have_previous = True, True, False
-    previous, zg, rhs_1 = np.empty(n), np.empty(n), np.empty(n)
     while k < n_out:
         if need_jac:
             jac = _jacobian(y, model)
@@ -351,23 +372,29 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model):
         h = t_new - t
         if h <= 1e-14 * max(t, 1.0):
             return states, k, n_out, steady_time, stats, _UNDERFLOW, t, h
-        if _factor(jac, h, lu, piv) != 0:
+        if _factor(jac, h, lu, piv, inv_diag) != 0:
             return states, k, n_out, steady_time, stats, _SINGULAR, t, h
         iterations = stats[4]
         dh = _D * h
-        scale = atol + rtol * np.abs(y)
         g = _GAMMA * h
-        guess = y + g * z0 + previous * (g * g) if have_previous else y + g * z0
-        ok = _newton(y + dh * z0, guess, dh, scale, _NEWTON_TOL, model, lu, piv, quadratic, stats, yg)
+        for i in range(n):
+            scale[i] = atol + rtol * abs(y[i])
+            c[i] = y[i] + dh * z0[i]
+            guess[i] = y[i] + g * z0[i]
+            if have_previous:
+                guess[i] += previous[i] * (g * g)
+        ok = _newton(c, guess, dh, scale, _NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats, yg, work)
         if ok:
-            zg = (yg - y) / dh - z0
-            rhs_1 = _W_G * yg + _W_0 * y
-            curvature = (zg * g - (yg - y)) / (g * g)
-            guess = y + (zg - 2.0 * curvature * g) * h + curvature * h * h
-            ok = _newton(rhs_1, guess, dh, scale, _NEWTON_TOL, model, lu, piv, quadratic, stats, y1)
+            for i in range(n):
+                zg[i] = (yg[i] - y[i]) / dh - z0[i]
+                rhs_1[i] = _W_G * yg[i] + _W_0 * y[i]
+                # predictor: the quadratic through y, y_g with slope z_g at y_g
+                curvature = (zg[i] * g - (yg[i] - y[i])) / (g * g)
+                guess[i] = y[i] + (zg[i] - 2.0 * curvature * g) * h + curvature * h * h
+            ok = _newton(rhs_1, guess, dh, scale, _NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats, y1, work)
             if ok and not _check(y1):
-                if _newton(rhs_1, y1, dh, scale, _POLISH_TOL, model, lu, piv, quadratic, stats,
-                           polished):
+                if _newton(rhs_1, y1, dh, scale, _POLISH_TOL, model, lu, piv, inv_diag, quadratic, stats,
+                           polished, work):
                     y1[:] = polished
         if not ok:
             stats[3] += 1
@@ -375,10 +402,11 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model):
                 h *= 0.25
             need_jac = True
             continue
-        z1 = (y1 - rhs_1) / dh
-        est = _lu_solve(lu, piv, _ERR * h * (z0 / _GAMMA - zg / (_GAMMA * (1.0 - _GAMMA))
-                                             + z1 / (1.0 - _GAMMA)))
-        err = np.max(np.abs(est) / (atol + rtol * np.maximum(np.abs(y), np.abs(y1))))
+        for i in range(n):
+            z1[i] = (y1[i] - rhs_1[i]) / dh
+            est[i] = _ERR * h * (z0[i] / _GAMMA - zg[i] / (_GAMMA * (1.0 - _GAMMA))
+                                 + z1[i] / (1.0 - _GAMMA))
+        err = _scaled_max(_lu_solve(lu, piv, inv_diag, est), atol, rtol, y, y1)
         if not err <= 1.0:
             stats[1] += 1
             h *= max(0.2, 0.9 * err ** (-1.0 / 3.0)) if np.isfinite(err) else 0.2
@@ -400,9 +428,10 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model):
             continue
         k = j
         t = t_new
-        previous = (y - y1 + z1 * h) / (h * h)
+        for i in range(n):
+            previous[i] = (y[i] - y1[i] + z1[i] * h) / (h * h)
+            y[i] = y1[i]
         have_previous = True
-        y = y1.copy()
         stats[0] += 1
         _rhs(y, model, z0)
         stats[5] += 1
