@@ -4,11 +4,16 @@ The readable numpy implementation (:mod:`~.discretisation`, :mod:`~.timestep`) i
 *reference path*; this module re-implements the same algorithm, operation for operation, as
 numba kernels: the face closures and flow state, the van Leer / Gray-Thornton right-hand side,
 its exact penta-diagonal Jacobian, a banded LU with partial pivoting (the unblocked algorithm of
-LAPACK's ``dgbtf2``/``dgbtrs``) and the step loop of :func:`~.timestep.integrate` (simplified
-Newton with the same predictors and acceptance rules, the embedded error estimate, the step-size
-control, landing on output times, Hermite outputs, the steady-state stop). The two paths take the
-same steps and agree to round-off; ``tests/test_continuum_fast.py`` checks that, so any change of
-the algorithm must be made in both.
+LAPACK's ``dgbtf2``/``dgbtrs``, multiplying by the pivots' reciprocals) and the step loop of
+:func:`~.timestep.integrate` (simplified Newton with the same predictors and acceptance rules, the
+embedded error estimate, the step-size control, landing on output times, Hermite outputs, the
+steady-state stop). Right-hand side and Jacobian are bit-for-bit those of the reference; the LU
+solves differ in the last bits, so the two paths take the same steps and agree to round-off,
+except that a step whose accept/reject test is borderline to round-off may go either way (the
+results then differ at the level of the tolerances). ``tests/test_continuum_fast.py`` checks
+this, so any change of the algorithm must be made in both paths. Why twins rather than one
+implementation: the reference stays plain numpy, readable and independent of numba, and the
+comparison tests both.
 
 Supported (:func:`fast_model` returns None otherwise, and :func:`~.solve.solve` falls back to the
 reference path): the built-in closures ``ConstantSegregation``, ``ParticleForceSegregation``,
@@ -209,7 +214,8 @@ def _factor(jac, h, lu, piv, inv_diag):
 
     ``lu`` has shape (7, n) and is best column-major (a column's band is then contiguous);
     ``inv_diag`` receives the reciprocals of U's diagonal (the solves multiply by them).
-    Returns 0, or j + 1 if the pivot of column j is zero.
+    Returns 0, or j + 1 if the pivot of column j is zero. The loops run over the full band
+    (constant trip counts, which the compiler unrolls) and skip indices beyond the matrix.
     """
     kl, ku = _KL, _KU
     n = jac.shape[1]
@@ -221,28 +227,29 @@ def _factor(jac, h, lu, piv, inv_diag):
             lu[kl + band, j] = (-_D * h) * jac[band, j]
         lu[kv, j] += 1.0
     for j in range(n):
-        km = min(kl, n - 1 - j)
         p = 0
         big = abs(lu[kv, j])
-        for i in range(1, km + 1):
-            if abs(lu[kv + i, j]) > big:
+        for i in range(1, kl + 1):
+            if j + i < n and abs(lu[kv + i, j]) > big:
                 big, p = abs(lu[kv + i, j]), i
         piv[j] = j + p
         if lu[kv + p, j] == 0.0:
             return j + 1
-        last = min(j + kl + ku, n - 1)
         if p != 0:
-            for c in range(j, last + 1):
-                top, bottom = kv + j - c, kv + j + p - c
-                lu[top, c], lu[bottom, c] = lu[bottom, c], lu[top, c]
+            for c in range(j, j + kl + ku + 1):
+                if c < n:
+                    top, bottom = kv + j - c, kv + j + p - c
+                    lu[top, c], lu[bottom, c] = lu[bottom, c], lu[top, c]
         inv = inv_diag[j] = 1.0 / lu[kv, j]
-        for i in range(1, km + 1):
-            lu[kv + i, j] *= inv
-        for c in range(j + 1, last + 1):
-            pivot_row = lu[kv + j - c, c]
-            if pivot_row != 0.0:
-                for i in range(1, km + 1):
-                    lu[kv + j + i - c, c] -= lu[kv + i, j] * pivot_row
+        for i in range(1, kl + 1):
+            if j + i < n:
+                lu[kv + i, j] *= inv
+        for c in range(j + 1, j + kl + ku + 1):
+            if c < n:
+                pivot_row = lu[kv + j - c, c]
+                for i in range(1, kl + 1):
+                    if j + i < n:
+                        lu[kv + j + i - c, c] -= lu[kv + i, j] * pivot_row
     return 0
 
 
@@ -256,12 +263,14 @@ def _lu_solve(lu, piv, inv_diag, x):
         p = piv[j]
         if p != j:
             x[j], x[p] = x[p], x[j]
-        for i in range(1, min(kl, n - 1 - j) + 1):
-            x[j + i] -= lu[kv + i, j] * x[j]
+        for i in range(1, kl + 1):
+            if j + i < n:
+                x[j + i] -= lu[kv + i, j] * x[j]
     for j in range(n - 1, -1, -1):
         temp = x[j] = x[j] * inv_diag[j]
-        for i in range(max(0, j - kv), j):
-            x[i] -= temp * lu[kv + i - j, j]
+        for i in range(1, kv + 1):
+            if j - i >= 0:
+                x[j - i] -= temp * lu[kv - i, j]
     return x
 
 
