@@ -115,8 +115,15 @@ def _stage_rows(config: Mapping, stage: str, study_dir: Path) -> tuple[list[dict
     for case in cases:
         for seed in seeds_of[case.case_id]:
             unique.setdefault((case.case_id, seed), case)
-    with ThreadPoolExecutor(max_workers=int(settings.get("workers", 1))) as pool:
-        done = dict(zip(unique, pool.map(lambda key: _attempt(unique[key], key[1], study_dir, settings), unique)))
+    def attempt(key):
+        return _attempt(unique[key], key[1], study_dir, settings)
+
+    workers = int(settings.get("workers", 1))
+    if workers > 1:  # threads only drive DEM subprocesses (a fork from a thread fails under pytest)
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            done = dict(zip(unique, pool.map(attempt, unique)))
+    else:
+        done = {key: attempt(key) for key in unique}
     runs = {case.case_id: [done[(case.case_id, seed)] for seed in seeds_of[case.case_id]] for case in cases}
     if any(isinstance(run, str) for run in runs[cases[0].case_id]):
         raise RuntimeError(f"the {stage} reference failed: {[r for r in runs[cases[0].case_id] if isinstance(r, str)]}")

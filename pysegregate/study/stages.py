@@ -45,14 +45,21 @@ def _result(ds: xr.Dataset) -> xr.Dataset:
 
 
 def _solve_timed(scene: dict, repeats: int, path: Path) -> None:
-    """Solve ``repeats`` times; write the last result (with the wall times as attributes) to ``path``."""
-    walls = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        ds = solve(scene)
-        walls.append(time.perf_counter() - start)
-    write_netcdf(_result(ds).assign_attrs(steps=int(ds.attrs["steps"]), rhs_evaluations=int(ds.attrs.get("rhs_evaluations", 0)),
-                                          wall_times=walls), path)
+    """Solve ``repeats`` times; write the last result (with the wall times as attributes) to ``path``.
+
+    Runs in a child process: an exception is written to ``path.with_suffix('.error')`` for the parent.
+    """
+    try:
+        walls = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            ds = solve(scene)
+            walls.append(time.perf_counter() - start)
+        write_netcdf(_result(ds).assign_attrs(steps=int(ds.attrs["steps"]), rhs_evaluations=int(ds.attrs.get("rhs_evaluations", 0)),
+                                              wall_times=walls), path)
+    except BaseException as exc:
+        path.with_suffix(".error").write_text(f"{type(exc).__name__}: {exc}")
+        raise SystemExit(1) from None
 
 
 def run_continuum(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset, dict]:
@@ -71,7 +78,8 @@ def run_continuum(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.D
         proc.join()
         raise RuntimeError(f"continuum solve did not finish within timeout_s = {timeout:g} s")
     if proc.exitcode:
-        raise RuntimeError(f"continuum solve failed (exit code {proc.exitcode})")
+        error = path.with_suffix(".error")
+        raise RuntimeError(f"continuum solve failed: {error.read_text() if error.is_file() else f'exit code {proc.exitcode}'}")
     ds = read_netcdf(path)
     path.unlink()
     cost = {"wall_time_s": float(np.median(np.atleast_1d(ds.attrs["wall_times"]))),
