@@ -41,7 +41,7 @@ from pysegregate.dem.engine import LammpsError, mpiexec, open_lammps, world_rank
 from pysegregate.io import read_yaml, write_json, write_yaml
 from pysegregate.scene import SceneError, dump_scene, load_scene, section_schema
 
-__all__ = ["run_dem", "dem_preset", "apply_preset", "latest_checkpoint", "read_metadata"]
+__all__ = ["run_dem", "run_session", "dem_preset", "apply_preset", "latest_checkpoint", "read_metadata"]
 
 log = logging.getLogger("pysegregate.dem")
 
@@ -147,7 +147,7 @@ def _settle_hook(scene: dict, outdir: Path):
     return hook
 
 
-def _session(outdir: Path, script: str) -> None:
+def run_session(outdir: Path, script: str) -> None:
     """Execute ``script`` in ``outdir`` on this process (one rank of an MPI job, or serial)."""
     scene = load_scene(outdir / SCENE)
     rank = world_rank()
@@ -169,10 +169,10 @@ def _session(outdir: Path, script: str) -> None:
             lmp.close()
 
 
-def _run_session(outdir: Path, script: str, ranks: int) -> None:
+def _launch(outdir: Path, script: str, ranks: int) -> None:
     """Run one session serially in this process or under ``mpiexec -n ranks``."""
     if ranks == 1:
-        _session(outdir, script)
+        run_session(outdir, script)
         return
     (outdir / ERROR).unlink(missing_ok=True)
     cmd = [mpiexec(), "-n", str(ranks), sys.executable, "-m", "pysegregate.dem.worker", str(outdir), script]
@@ -311,7 +311,7 @@ def run_dem(scene, outdir: str | Path, *, preset: str | None = None, ranks: int 
     try:
         script, start_step = _prepare(scene, outdir)
         started = time.perf_counter()
-        _run_session(outdir, script, ranks or scene["dem"]["ranks"])
+        _launch(outdir, script, ranks or scene["dem"]["ranks"])
         sessions = json.loads((outdir / SESSIONS).read_text())
         sessions.append({
             "script": script,

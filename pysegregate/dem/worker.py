@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from pysegregate.dem.engine import LammpsError, world_rank
-from pysegregate.dem.runner import ERROR, _session
+from pysegregate.dem.runner import ERROR, run_session
 from pysegregate.io import write_json
 
 
@@ -26,7 +26,7 @@ def main(argv: list[str]) -> int:
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
         logging.getLogger("pysegregate.dem").addHandler(handler)
     try:
-        _session(outdir, script)
+        run_session(outdir, script)
     except (LammpsError, RuntimeError) as exc:
         if rank == 0:
             kind = "lammps" if isinstance(exc, LammpsError) else "runtime"
