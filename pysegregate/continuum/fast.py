@@ -18,8 +18,10 @@ comparison tests both.
 Supported (:func:`fast_model` returns None otherwise, and :func:`~.solve.solve` falls back to the
 reference path): the built-in closures ``ConstantSegregation``, ``ParticleForceSegregation``,
 ``ConstantDiffusion``, ``ShearRateDiffusion`` and either no flow model or ``QuasiSteadyFlow``.
-Kernels are compiled with ``cache=True`` (once per machine, a few seconds) and
-``error_model="numpy"`` (IEEE arithmetic, no Python exceptions inside the loop).
+Kernels are compiled with ``cache=True`` (once per machine: 15 to 30 s on a loaded 2-core
+machine; later processes load the cache in under a second) and ``error_model="numpy"`` (IEEE
+arithmetic, no Python exceptions or floating-point warnings inside the loop); the two LU kernels
+also allow fused multiply-adds (``fastmath={"contract"}``, latency-bound recurrences).
 """
 
 from __future__ import annotations
@@ -208,7 +210,7 @@ def _jacobian(f, model):
     return ab
 
 
-@njit(**_JIT)
+@njit(fastmath={"contract"}, **_JIT)
 def _factor(jac, h, lu, piv, inv_diag):
     """Banded LU with partial pivoting of M = I - D h J into ``lu`` (LAPACK gbtrf layout).
 
@@ -253,7 +255,7 @@ def _factor(jac, h, lu, piv, inv_diag):
     return 0
 
 
-@njit(**_JIT)
+@njit(fastmath={"contract"}, **_JIT)
 def _lu_solve(lu, piv, inv_diag, x):
     """Overwrite ``x`` with M^{-1} x, M factorised by :func:`_factor`; return ``x``."""
     kl, ku = _KL, _KU
