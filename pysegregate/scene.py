@@ -4,7 +4,8 @@ A scene is a plain nested ``dict`` (YAML-serialisable) checked against the JSON 
 ``config/schema/scene.schema.yaml``. Closure sections (those with a ``model`` key) list their
 models under the schema keyword ``x-models``; the chosen model's sub-schema is applied, so a
 parameter the model does not use is an error. Cross-field checks live beside the stage that
-needs them and register themselves with :func:`scene_check`.
+needs them and register themselves with :func:`scene_check` under that stage's name, so that a
+continuum-only scene is not refused for a DEM box it will never build.
 """
 
 from __future__ import annotations
@@ -27,13 +28,28 @@ class SceneError(ValueError):
     """A scene (or config) value is invalid; the message names the key and the allowed range."""
 
 
-_CHECKS: list[Callable[[dict], None]] = []
+#: Stages whose cross-field checks exist; ``None`` marks the checks every scene must pass.
+STAGES = ("continuum", "dem")
+
+_CHECKS: list[tuple[str | None, Callable[[dict], None]]] = []
 
 
-def scene_check(func: Callable[[dict], None]) -> Callable[[dict], None]:
-    """Register a cross-field check ``func(scene)`` that raises :class:`SceneError`."""
-    _CHECKS.append(func)
-    return func
+def scene_check(stage: str | None) -> Callable[[Callable[[dict], None]], Callable[[dict], None]]:
+    """Register a cross-field check ``func(scene)`` (raising :class:`SceneError`) for a stage.
+
+    Parameters
+    ----------
+    stage : str or None
+        One of :data:`STAGES`, or ``None`` for a check that applies to every scene.
+    """
+    if stage is not None and stage not in STAGES:
+        raise ValueError(f"unknown stage {stage!r} (allowed: {STAGES})")
+
+    def register(func: Callable[[dict], None]) -> Callable[[dict], None]:
+        _CHECKS.append((stage, func))
+        return func
+
+    return register
 
 
 @functools.cache
@@ -140,13 +156,16 @@ def _fill_defaults(instance: dict, schema: dict, where: str) -> dict:
     return out
 
 
-def validate_scene(scene: Mapping) -> dict:
+def validate_scene(scene: Mapping, stages: tuple[str, ...] = STAGES) -> dict:
     """Validate a scene and return a new dict with every default filled in.
 
     Parameters
     ----------
     scene : mapping
         The scene as read from YAML.
+    stages : tuple of str
+        The stages the scene will run; only their cross-field checks (and the checks every
+        scene must pass) are applied. The default checks for every stage.
 
     Returns
     -------
@@ -162,8 +181,12 @@ def validate_scene(scene: Mapping) -> dict:
         raise SceneError(f"a scene must be a mapping of sections, got {type(scene).__name__}")
     full = _fill_defaults(copy.deepcopy(dict(scene)), _schemas()["scene.schema.yaml"], "")
     _import_stage_checks()
-    for check in _CHECKS:
-        check(full)
+    unknown = set(stages) - set(STAGES)
+    if unknown:
+        raise ValueError(f"unknown stage(s) {sorted(unknown)} (allowed: {STAGES})")
+    for stage, check in _CHECKS:
+        if stage is None or stage in stages:
+            check(full)
     return full
 
 
@@ -173,13 +196,15 @@ def _import_stage_checks() -> None:
     import pysegregate.dem  # noqa: F401
 
 
-def load_scene(source: str | Path | Mapping) -> dict:
+def load_scene(source: str | Path | Mapping, stages: tuple[str, ...] = STAGES) -> dict:
     """Read a scene YAML file (or take a mapping) and validate it.
 
     Parameters
     ----------
     source : str, Path or mapping
         Path of a YAML file, or the scene itself.
+    stages : tuple of str
+        The stages whose cross-field checks apply (see :func:`validate_scene`).
 
     Returns
     -------
@@ -187,7 +212,7 @@ def load_scene(source: str | Path | Mapping) -> dict:
         The validated scene with defaults filled in.
     """
     if isinstance(source, Mapping):
-        return validate_scene(source)
+        return validate_scene(source, stages)
     path = Path(source)
     if not path.is_file():
         raise SceneError(f"scene file {path} does not exist")
@@ -196,7 +221,7 @@ def load_scene(source: str | Path | Mapping) -> dict:
     except yaml.YAMLError as exc:
         raise SceneError(f"scene file {path} is not valid YAML: {exc}") from exc
     try:
-        return validate_scene(data or {})
+        return validate_scene(data or {}, stages)
     except SceneError as exc:
         raise SceneError(f"{path}: {exc}") from None
 
@@ -206,7 +231,7 @@ def dump_scene(scene: Mapping) -> str:
     return yaml.safe_dump(dict(scene), sort_keys=False)
 
 
-@scene_check
+@scene_check(None)
 def _finite_numbers(scene: dict) -> None:
     def walk(node: Any, where: str) -> None:
         if isinstance(node, dict):

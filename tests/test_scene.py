@@ -65,3 +65,31 @@ def test_validate_command_prints_the_full_scene(tmp_path, capsys):
     path.write_text("mixture: {size_ratio: 2, f_large: 1.25}\n")
     assert main(["validate", str(path)]) == 2
     assert "'mixture.f_large' = 1.25: must be < 1" in capsys.readouterr().err
+
+
+def test_stage_checks_apply_only_to_the_stages_asked_for():
+    # A 1 d continuum layer at r = 3 cannot be built in the DEM (fewer than 2 large diameters),
+    # but it is a perfectly good continuum scene.
+    thin = {"mixture": {"size_ratio": 3.0, "f_large": 0.5}, "flow": {"height": 1.0}}
+    assert load_scene(thin, stages=("continuum",))["flow"]["height"] == 1.0
+    with pytest.raises(SceneError, match="for the DEM layer"):
+        load_scene(thin)
+    with pytest.raises(SceneError, match="for the DEM layer"):
+        load_scene(thin, stages=("dem",))
+    steep = {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "flow": {"angle_deg": 40.0}}
+    assert load_scene(steep, stages=("dem",))["flow"]["angle_deg"] == 40.0
+    with pytest.raises(SceneError, match="no steady flow"):
+        load_scene(steep, stages=("continuum",))
+    with pytest.raises(SceneError, match="must be a finite number"):
+        load_scene({**thin, "flow": {"height": float("inf")}}, stages=())
+    with pytest.raises(ValueError, match="unknown stage"):
+        load_scene(thin, stages=("reduce",))
+
+
+def test_validate_command_checks_one_stage(tmp_path, capsys):
+    path = tmp_path / "scene.yaml"
+    path.write_text("mixture: {size_ratio: 3, f_large: 0.5}\nflow: {height: 1.0}\n")
+    assert main(["validate", str(path), "--stage", "continuum"]) == 0
+    capsys.readouterr()
+    assert main(["validate", str(path)]) == 2
+    assert "for the DEM layer" in capsys.readouterr().err

@@ -131,7 +131,7 @@ def model_scene(fields: xr.Dataset, closures: Mapping | None = None) -> dict:
         "output_times": [float(v) for v in t],
         "stop_at_steady": False,
     }
-    return load_scene(scene)
+    return load_scene(scene, stages=("continuum",))
 
 
 def dem_bulk_median(fields: xr.Dataset, name: str, window: Window) -> float | None:
@@ -463,7 +463,7 @@ def _closures(datasets: list[tuple[str, xr.Dataset]], scene: Mapping | str | Pat
         scene = read_yaml(path) or {}
     if "mixture" not in scene:
         scene = {"mixture": scene_of(datasets[0][1])["mixture"], **scene}
-    base = load_scene(scene)
+    base = load_scene(scene, stages=("continuum",))
     return {k: base[k] for k in MODEL_SECTIONS}
 
 

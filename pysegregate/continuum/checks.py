@@ -12,7 +12,7 @@ PROFILE_MEAN_TOL = 1e-6
 """Allowed |mean(profile) - f_large| of a user-given initial profile."""
 
 
-@scene_check
+@scene_check("continuum")
 def _friction_range(scene: dict) -> None:
     rheology = scene["rheology"]
     mu_s, mu_m = rheology["mu_s"], rheology["mu_m"]
@@ -32,7 +32,7 @@ def _friction_range(scene: dict) -> None:
         )
 
 
-@scene_check
+@scene_check("continuum")
 def _initial_profile_mean(scene: dict) -> None:
     initial, f_large = scene["mixture"]["initial"], scene["mixture"]["f_large"]
     if isinstance(initial, list):
@@ -45,7 +45,7 @@ def _initial_profile_mean(scene: dict) -> None:
             )
 
 
-@scene_check
+@scene_check("continuum")
 def _output_times(scene: dict) -> None:
     settings = scene["continuum"]
     times = settings["output_times"]

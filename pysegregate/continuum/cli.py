@@ -20,6 +20,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _solve(args: argparse.Namespace) -> int:
-    path = write_prediction(load_scene(args.scene), args.output)
+    path = write_prediction(load_scene(args.scene, stages=("continuum",)), args.output)
     log.info("wrote %s", path)
     return 0

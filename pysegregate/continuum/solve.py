@@ -70,7 +70,7 @@ def solve(scene: Mapping) -> xr.Dataset:
         steady criterion was met) and ``backend`` (``numpy`` or ``numba``, the path that ran; see
         ``continuum.backend``).
     """
-    scene = validate_scene(scene)
+    scene = validate_scene(scene, stages=("continuum",))
     if scene["momentum"]["model"] != "quasi_steady":  # transient momentum balance (issue #7)
         from pysegregate.continuum.coupled import solve_coupled
 

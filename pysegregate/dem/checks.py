@@ -14,7 +14,7 @@ MIN_BOX_DIAMETERS = 3
 MIN_LAYER_DIAMETERS = 2
 
 
-@scene_check
+@scene_check("dem")
 def _box_fits_particles(scene: dict) -> None:
     dem = scene["dem"]
     largest = max(scene["mixture"]["size_ratio"], dem["base_diameter"])
@@ -42,7 +42,7 @@ def _box_fits_particles(scene: dict) -> None:
         )
 
 
-@scene_check
+@scene_check("dem")
 def _time_step_resolves_contacts(scene: dict) -> None:
     dem = scene["dem"]
     contact = dem["contact"]

@@ -149,7 +149,7 @@ def _settle_hook(scene: dict, outdir: Path):
 
 def run_session(outdir: Path, script: str) -> None:
     """Execute ``script`` in ``outdir`` on this process (one rank of an MPI job, or serial)."""
-    scene = load_scene(outdir / SCENE)
+    scene = load_scene(outdir / SCENE, stages=("dem",))
     rank = world_rank()
     log_name = f"log.{Path(script).suffix[1:]}.lammps"
     dt = scene["dem"]["dt"]
@@ -295,11 +295,11 @@ def run_dem(scene, outdir: str | Path, *, preset: str | None = None, ranks: int 
     raw = read_yaml(scene) if not isinstance(scene, dict) else scene
     if preset is not None:
         raw = apply_preset(raw or {}, preset)
-    scene = load_scene(raw or {})
+    scene = load_scene(raw or {}, stages=("dem",))
     _dem_checks(scene)
     outdir = Path(outdir).resolve()
     outdir.mkdir(parents=True, exist_ok=True)
-    if (outdir / SCENE).is_file() and load_scene(outdir / SCENE) != scene:
+    if (outdir / SCENE).is_file() and load_scene(outdir / SCENE, stages=("dem",)) != scene:
         raise SceneError(f"{outdir} holds the DEM run of a different scene ({outdir / SCENE}); use another folder")
     if (outdir / METADATA).is_file():
         log.info("%s: DEM run already complete", outdir)

@@ -76,7 +76,7 @@ def reduction_settings(scene: Mapping, overrides: Mapping | None = None) -> tupl
     """
     scene = dict(scene)
     scene["reduce"] = {**scene.get("reduce", {}), **(overrides or {})}
-    full = validate_scene(scene)
+    full = validate_scene(scene, stages=())
     return full, full["reduce"]
 
 
