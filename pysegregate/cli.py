@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as exc:
         print(f"pysegregate {args.command}: invalid input: {exc}", file=sys.stderr)
         return 2
-    except (FileNotFoundError, ValueError, RuntimeError) as exc:
+    except (OSError, ValueError, RuntimeError) as exc:
         print(f"pysegregate {args.command}: error: {exc}", file=sys.stderr)
         return 1
 
