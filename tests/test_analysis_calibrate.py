@@ -2,7 +2,6 @@
 uncertainties, clear identifiability errors, joint fits, leave-one-out, the CLI and the output."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -43,16 +42,15 @@ def start(cells=60, **sections):
     return {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "continuum": {"cells": cells}, **sections}
 
 
-def test_one_scene_is_recovered_fast_with_the_rheology_from_the_dem():
-    """~100 output times, 30 bins, two parameters: under 10 s; I taken from the DEM's I field."""
+def test_one_scene_is_recovered_with_the_rheology_from_the_dem():
+    """~100 output times, 30 bins, two parameters; I taken from the DEM's I field.
+
+    Its speed (under 10 s) is measured by benchmarks/bench_calibrate.py, not here.
+    """
     tan = math.tan(math.radians(25.0))
     inertial = 0.069 * (tan - 0.342) / (0.557 - tan) * 1.3  # the DEM flows 30 % faster than the scene says
     ds = dem_like(seed=1, inertial=inertial, I0=0.069 * 1.3)
-    begin, cpu = time.perf_counter(), time.process_time()
     fit = calibrate([ds], start(cells=100))
-    elapsed, cpu = time.perf_counter() - begin, time.process_time() - cpu
-    print(f"\none-scene calibration: {elapsed:.2f} s wall, {cpu:.2f} s CPU, {fit.info['n_forward_solves']} forward solves")
-    assert cpu < 10.0  # CPU time: the machine is shared
     assert fit.closures["rheology"]["I0"] == pytest.approx(0.069 * 1.3, rel=1e-12)
     assert "inertial_number (DEM stresses)" in fit.info["rheology_source"]
     for name, se, value in zip(fit.names, fit.standard_errors, fit.values):
