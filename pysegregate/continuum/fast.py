@@ -18,7 +18,7 @@ comparison tests both.
 Supported (:func:`fast_model` returns None otherwise, and :func:`~.solve.solve` falls back to the
 reference path): the built-in closures ``ConstantSegregation``, ``ParticleForceSegregation``,
 ``ConstantDiffusion``, ``ShearRateDiffusion`` and either no flow model or ``QuasiSteadyFlow``.
-Kernels are compiled with ``cache=True`` (once per machine: 15 to 30 s on a loaded 2-core
+Kernels are compiled with ``cache=True`` (once per machine: 10 to 30 s on a loaded 2-core
 machine; later processes load the cache in under a second) and ``error_model="numpy"`` (IEEE
 arithmetic, no Python exceptions or floating-point warnings inside the loop); the two LU kernels
 also allow fused multiply-adds (``fastmath={"contract"}``, latency-bound recurrences).
