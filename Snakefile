@@ -1,5 +1,6 @@
 # pysegregate workflow: one chain per scene of the sweep,
 #   scene file -> DEM -> reduce -> calibrate -> solve -> compare, figures
+#   and its held-out prediction (heldout/: calibrated on the other scenes of its size ratio),
 # and a summary of the sweep (table + figure). Outputs go to results/<scene-id>/, each job's log
 # to results/<scene-id>/logs/<rule>.log. See README.md for the tour.
 #   snakemake --cores 2                                   the default config (config/config.yaml)
@@ -16,6 +17,8 @@ include: "workflow/rules/reduce.smk"
 include: "workflow/rules/calibrate.smk"
 include: "workflow/rules/model.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/heldout.smk"
+include: "workflow/rules/summary.smk"
 
 
 rule all:
@@ -23,4 +26,5 @@ rule all:
         rules.summary_table.output,
         rules.summary_figure.output,
         expand(rules.figures.output, scene=SCENE_IDS),
+        expand(rules.heldout_figure.output, scene=HELDOUT_IDS),
     default_target: True

@@ -15,7 +15,7 @@ from typing import Mapping
 
 from pysegregate.scene import SceneError, validate_scene
 
-__all__ = ["scene_id", "build_scenes", "stage_settings", "STAGE_SECTIONS"]
+__all__ = ["scene_id", "build_scenes", "stage_settings", "held_out_peers", "STAGE_SECTIONS"]
 
 # The scene sections each stage reads beyond name and mixture (the workflow writes them to the
 # stage's own scene file, so that a change elsewhere does not rerun the stage).
@@ -89,3 +89,18 @@ def build_scenes(config: Mapping) -> dict[str, dict]:
 def stage_settings(scene: Mapping, stage: str) -> dict:
     """Return the sections of ``scene`` that ``stage`` reads (see :data:`STAGE_SECTIONS`)."""
     return {key: scene[key] for key in STAGE_SECTIONS[stage] if key in scene}
+
+
+def held_out_peers(scenes: Mapping[str, Mapping]) -> dict[str, list[str]]:
+    """Return ``{scene id: ids of the other scenes with the same size ratio}``, in sweep order.
+
+    A scene's held-out prediction uses parameters fitted jointly to these scenes only, so the
+    model predicts a scene it was not fitted to; a scene alone at its size ratio gets ``[]``.
+    """
+    by_ratio: dict[float, list[str]] = {}
+    for sid, scene in scenes.items():
+        by_ratio.setdefault(float(scene["mixture"]["size_ratio"]), []).append(sid)
+    return {
+        sid: [other for other in by_ratio[float(scene["mixture"]["size_ratio"])] if other != sid]
+        for sid, scene in scenes.items()
+    }

@@ -14,7 +14,7 @@ import yaml
 from snakemake.utils import validate
 
 from pysegregate.scene import SceneError
-from pysegregate.sweep import STAGE_SECTIONS, build_scenes, scene_id, stage_settings
+from pysegregate.sweep import STAGE_SECTIONS, build_scenes, held_out_peers, scene_id, stage_settings
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "config" / "schema" / "config.schema.yaml"
@@ -96,6 +96,21 @@ def test_stage_settings_hold_only_the_sections_the_stage_reads():
     assert dem["dem"] == scene["dem"]
     scene["reduce"] = {"bin_width": 0.5}
     assert stage_settings(scene, "reduce") == {"reduce": {"bin_width": 0.5}}
+
+
+def test_held_out_peers_are_the_other_scenes_of_the_same_size_ratio():
+    peers = held_out_peers(build_scenes(valid(read_config("paper.yaml"))))
+    assert len(peers) == 11
+    # r = 1.25: three initial configurations and two more compositions; r = 1.5 and 2: three each
+    assert sorted(peers["r1.25_fL0.5_lnb_th25"]) == ["r1.25_fL0.25_lnb_th25", "r1.25_fL0.5_mixed_th25",
+                                                     "r1.25_fL0.5_snb_th25", "r1.25_fL0.75_lnb_th25"]
+    assert peers["r2_fL0.5_mixed_th25"] == ["r2_fL0.5_lnb_th25", "r2_fL0.5_snb_th25"]
+    for sid, others in peers.items():
+        assert sid not in others and others
+        assert {o.split("_")[0] for o in others} == {sid.split("_")[0]}
+    config = valid(read_config("test.yaml"))
+    config["sweep"].append({"size_ratios": [1.5], "initial": ["lnb"], "f_large": [0.5], "angles_deg": [25.0]})
+    assert held_out_peers(build_scenes(config))["r1.5_fL0.5_lnb_th25"] == []
 
 
 def test_two_sweep_points_with_the_same_id_are_rejected():
@@ -188,14 +203,31 @@ def test_the_workflow_reports_a_bad_config_by_key(tmp_path):
 
 PER_SCENE = ("scene_file", "dem_scene", "reduce_settings", "dem", "reduce", "calibrate", "model_scene",
              "solve", "compare", "figures")
+# the held-out chain of each scene that shares its size ratio with another scene
+HELDOUT = ("heldout_calibrate", "heldout_model_scene", "heldout_solve", "heldout_compare", "heldout_figure")
 PER_SWEEP = ("summary_table", "summary_figure", "all")
 
 
 @pytest.mark.parametrize("configfile, scenes", [("config.yaml", 3), ("paper.yaml", 11), ("test.yaml", 2)])
 def test_dry_run_job_counts_per_rule(tmp_path, configfile, scenes):
     proc = snakemake(tmp_path, "-n", "--cores", "2", configfile=configfile)
-    expected = {**{rule: scenes for rule in PER_SCENE}, **{rule: 1 for rule in PER_SWEEP}}
+    expected = {**{rule: scenes for rule in PER_SCENE + HELDOUT}, **{rule: 1 for rule in PER_SWEEP}}
     assert job_counts(proc.stdout) == expected
+
+
+def test_a_scene_alone_at_its_size_ratio_has_no_held_out_chain_and_says_why(tmp_path):
+    config = read_config("test.yaml")
+    config["sweep"].append({"size_ratios": [1.5], "initial": ["lnb"], "f_large": [0.5], "angles_deg": [25.0]})
+    (tmp_path / "one.yaml").write_text(yaml.safe_dump(config))
+    proc = snakemake(tmp_path, "-n", "--cores", "2", "--configfile", str(tmp_path / "one.yaml"), configfile=None)
+    expected = {**{r: 3 for r in PER_SCENE}, **{r: 2 for r in HELDOUT}, **{r: 1 for r in PER_SWEEP}}
+    assert job_counts(proc.stdout) == expected
+    assert "no held-out prediction for r1.5_fL0.5_lnb_th25: it is the only scene with size_ratio = 1.5" in proc.stdout + proc.stderr
+    # asked for explicitly, its held-out fit is refused with the reason
+    proc = snakemake(tmp_path, "results/r1.5_fL0.5_lnb_th25/heldout/fit.yaml", "-n", "--configfile",
+                     str(tmp_path / "one.yaml"), configfile=None, check=False)
+    assert proc.returncode != 0
+    assert "no other scene shares its size ratio" in proc.stdout + proc.stderr
 
 
 def test_slurm_profile_gives_the_dem_its_mpi_ranks(tmp_path):

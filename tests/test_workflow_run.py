@@ -20,7 +20,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from test_workflow import PER_SCENE, ROOT, job_counts, snakemake
+from test_workflow import HELDOUT, PER_SCENE, ROOT, job_counts, snakemake
 
 SCENES = ("r2_fL0.5_lnb_th25", "r2_fL0.5_mixed_th25")
 INTERRUPTED = SCENES[0]
@@ -120,7 +120,7 @@ def test_the_chain_writes_fields_prediction_metrics_and_figures(run):
             for ext in (".png", ".pdf"):
                 assert (scene / "figures" / f"{stem}{ext}").stat().st_size > 1000
         logs = {p.stem for p in (scene / "logs").glob("*.log")}
-        assert logs == set(PER_SCENE)
+        assert logs == set(PER_SCENE + HELDOUT)
     table = (results / "summary" / "summary.csv").read_text().splitlines()
     header = table[0].split(",")
     assert len(table) == 1 + len(SCENES)
@@ -129,7 +129,33 @@ def test_the_chain_writes_fields_prediction_metrics_and_figures(run):
     for r in rows:
         for key in ("dem_y_com_L_start", "dem_y_com_L_end", "rms_y_com_L", "fit.segregation.alpha0"):
             assert math.isfinite(float(r[key]))
+        assert math.isfinite(float(r["heldout_rms_y_com_L"])) and math.isfinite(float(r["heldout_rms_y_com_S"]))
+    assert [r["heldout_fitted_on"] for r in rows] == list(SCENES[::-1])
     assert (results / "summary" / "summary.png").stat().st_size > 1000
+
+
+def test_each_scene_is_predicted_with_parameters_fitted_to_the_other_scene(run):
+    results = run["dir"] / "results"
+    for sid, other in zip(SCENES, SCENES[::-1]):
+        heldout = yaml.safe_load((results / sid / "heldout" / "fit.yaml").read_text())
+        assert heldout["fit"]["fields"] == [f"results/{other}/fields.nc"]
+        # a joint fit over one other scene is that scene's own fit
+        own = yaml.safe_load((results / other / "fit.yaml").read_text())
+        assert math.isclose(heldout["parameters"]["segregation"]["alpha0"],
+                            own["parameters"]["segregation"]["alpha0"], rel_tol=1e-6)
+        model = yaml.safe_load((results / sid / "heldout" / "model.yaml").read_text())
+        assert model["segregation"] == heldout["parameters"]["segregation"]
+        # ... on this scene's own layer and times, compared with this scene's DEM
+        fields = xr.open_dataset(results / sid / "fields.nc")
+        prediction = xr.open_dataset(results / sid / "heldout" / "prediction.nc")
+        assert yaml.safe_load(prediction.attrs["scene"])["name"] == sid
+        np.testing.assert_allclose(prediction["time"].values, fields["time"].values)
+        assert model["flow"]["height"] == yaml.safe_load((results / sid / "model.yaml").read_text())["flow"]["height"]
+        metrics = json.loads((results / sid / "heldout" / "metrics.json").read_text())
+        assert metrics["files"]["fields"] == f"results/{sid}/fields.nc"
+        assert metrics["scene"]["name"] == sid and math.isfinite(metrics["rms_y_com_L"])
+        for ext in (".png", ".pdf"):
+            assert (results / sid / "heldout" / f"com{ext}").stat().st_size > 1000
 
 
 def edited(run, tmp_path, **changes):
@@ -146,7 +172,7 @@ def edited(run, tmp_path, **changes):
     return path
 
 
-MODEL = {"calibrate": 2, "model_scene": 2, "solve": 2, "compare": 2, "figures": 2}
+MODEL = {"calibrate": 2, "model_scene": 2, "solve": 2, "compare": 2, "figures": 2, **{r: 2 for r in HELDOUT}}
 SUMMARY = {"summary_table": 1, "summary_figure": 1, "all": 1}
 
 
@@ -154,7 +180,7 @@ SUMMARY = {"summary_table": 1, "summary_figure": 1, "all": 1}
     "changes, rerun",
     [
         ({}, {}),
-        ({"analysis__compare": {"level": 0.8}}, {"compare": 2, **SUMMARY}),
+        ({"analysis__compare": {"level": 0.8}}, {"compare": 2, "heldout_compare": 2, **SUMMARY}),
         ({"scene__continuum": {"cells": 20}}, {"scene_file": 2, **MODEL, **SUMMARY}),
         ({"scene__reduce": {"bin_width": 1.5}},
          {"scene_file": 2, "reduce_settings": 2, "reduce": 2, **MODEL, **SUMMARY}),
@@ -172,13 +198,14 @@ def test_a_changed_setting_reruns_only_the_stages_that_read_it(run, tmp_path, ch
         assert job_counts(proc.stdout) == rerun
 
 
-def test_a_new_sweep_point_runs_only_its_own_chain(run, tmp_path):
+def test_a_new_sweep_point_runs_its_own_chain_and_refits_the_held_out_ones(run, tmp_path):
     sweep = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())["sweep"]
     sweep[0]["initial"].append("snb")
     proc = snakemake(run["dir"], "-n", "--configfile", str(edited(run, tmp_path, sweep=sweep)),
                      configfile=None)
-    assert job_counts(proc.stdout) == {**{r: 1 for r in PER_SCENE}, "summary_table": 1,
-                                       "summary_figure": 1, "all": 1}
+    # the two old scenes' held-out fits now include the new scene
+    assert job_counts(proc.stdout) == {**{r: 1 for r in PER_SCENE}, **{r: 3 for r in HELDOUT},
+                                       "summary_table": 1, "summary_figure": 1, "all": 1}
 
 
 def test_with_keep_going_a_failing_scene_does_not_stop_the_others(run, tmp_path):

@@ -1,4 +1,4 @@
-# Compare each scene's prediction with its DEM, draw the paper-style figures, summarise the sweep.
+# Compare each scene's prediction with its DEM and draw the paper-style figures.
 
 
 rule compare:
@@ -36,34 +36,3 @@ rule figures:
         "(pysegregate plot profiles {input.fields} {input.prediction} --label model -o {params.profiles}"
         " && pysegregate plot com {input.fields} {input.prediction} --label model -o {params.com})"
         " > {log} 2>&1"
-
-
-rule summary_figure:
-    input:
-        metrics=expand(rules.compare.output.metrics, scene=SCENE_IDS),
-    output:
-        multiext("results/summary/summary", ".png", ".pdf"),
-    params:
-        stem=lambda wildcards, output: output[0].removesuffix(".png"),
-        metric=config["analysis"]["summary_metric"],
-    log:
-        "results/summary/logs/summary_figure.log",
-    conda:
-        "../envs/pysegregate.yaml"
-    shell:
-        "pysegregate plot summary {input.metrics} --metric {params.metric} -o {params.stem} > {log} 2>&1"
-
-
-rule summary_table:
-    input:
-        metrics=expand(rules.compare.output.metrics, scene=SCENE_IDS),
-        fields=expand(rules.reduce.output.fields, scene=SCENE_IDS),
-        fits=expand(rules.calibrate.output.fit, scene=SCENE_IDS),
-    output:
-        table="results/summary/summary.csv",
-    log:
-        "results/summary/logs/summary_table.log",
-    conda:
-        "../envs/pysegregate.yaml"
-    script:
-        "../scripts/summary_table.py"

@@ -5,7 +5,9 @@ import re
 
 from snakemake.utils import validate
 
-from pysegregate.sweep import build_scenes, stage_settings
+from snakemake.logging import logger
+
+from pysegregate.sweep import build_scenes, held_out_peers, stage_settings
 
 
 validate(config, "../../config/schema/config.schema.yaml")
@@ -13,6 +15,16 @@ validate(config, "../../config/schema/config.schema.yaml")
 # {scene id: scene}; ids are explicit strings, never numbers parsed back from paths.
 SCENES = build_scenes(config)
 SCENE_IDS = list(SCENES)
+
+# Held-out prediction of a scene: parameters fitted jointly to the OTHER scenes of its size ratio.
+# A scene alone at its size ratio has none (said once here, at the start of every run).
+PEERS = held_out_peers(SCENES)
+HELDOUT_IDS = [sid for sid in SCENE_IDS if PEERS[sid]]
+for _sid in sorted(set(SCENE_IDS) - set(HELDOUT_IDS)):
+    logger.warning(
+        f"no held-out prediction for {_sid}: it is the only scene with size_ratio = "
+        f"{SCENES[_sid]['mixture']['size_ratio']:g}, so no other scene can calibrate the model for it"
+    )
 
 
 wildcard_constraints:
@@ -22,6 +34,13 @@ wildcard_constraints:
 def stage_scene(scene, stage):
     """The part of a scene that `stage` reads (with its name and mixture, to be a valid scene)."""
     return {"name": scene, "mixture": SCENES[scene]["mixture"], **stage_settings(SCENES[scene], stage)}
+
+
+def peer_fields(wildcards):
+    """The DEM fields of the scenes that calibrate the held-out prediction of `wildcards.scene`."""
+    if not PEERS[wildcards.scene]:
+        raise ValueError(f"{wildcards.scene} has no held-out prediction: no other scene shares its size ratio")
+    return expand(rules.reduce.output.fields, scene=PEERS[wildcards.scene])
 
 
 def cli_options(command):

@@ -1,7 +1,8 @@
-"""Sweep summary table (CSV): one row per scene with its DEM segregation, fit and metrics."""
+"""Sweep summary table (CSV): one row per scene with its DEM segregation, fit, metrics, held-out metrics."""
 
 import csv
 import sys
+from pathlib import Path
 
 from pysegregate.io import atomic_path, read_netcdf, read_yaml
 
@@ -20,7 +21,19 @@ def flat(mapping, prefix):
     return out
 
 
-def row(metrics_path, fields_path, fit_path):
+def prediction_columns(metrics, prefix=""):
+    """How a prediction compares with the DEM (own-scene fit: no prefix; held-out: 'heldout_')."""
+    return {
+        f"{prefix}model_y_com_L_end": metrics["steady_y_com_L"]["model"],
+        f"{prefix}rms_y_com_L": metrics["rms_y_com_L"],
+        f"{prefix}rms_y_com_S": metrics["rms_y_com_S"],
+        f"{prefix}rms_f_L_bulk": metrics["rms_f_L_bulk_overall"],
+        **({} if prefix else {"t90_dem": metrics["t90"]["dem"]}),
+        f"{prefix}t90_model": metrics["t90"]["model"],
+    }
+
+
+def row(metrics_path, fields_path, fit_path, heldout):
     metrics = read_yaml(metrics_path)  # JSON is YAML
     fields = read_netcdf(fields_path)
     y_L, y_S = fields["y_com_L"].values, fields["y_com_S"].values
@@ -32,24 +45,30 @@ def row(metrics_path, fields_path, fit_path):
             "dem_y_com_L_rise": metrics["steady_y_com_L"]["dem"] - float(y_L[0]),
             "dem_y_com_S_start": float(y_S[0]),
             "dem_y_com_S_end": metrics["steady_y_com_S"]["dem"],
-            "model_y_com_L_end": metrics["steady_y_com_L"]["model"],
-            "rms_y_com_L": metrics["rms_y_com_L"],
-            "rms_y_com_S": metrics["rms_y_com_S"],
-            "rms_f_L_bulk": metrics["rms_f_L_bulk_overall"],
-            "t90_dem": metrics["t90"]["dem"],
-            "t90_model": metrics["t90"]["model"],
+            **prediction_columns(metrics),
         }
     )
     out.update(flat(read_yaml(fit_path).get("parameters", {}), "fit"))
+    if out["name"] in heldout:
+        heldout_metrics, heldout_fit = heldout[out["name"]]
+        out.update(prediction_columns(heldout_metrics, "heldout_"))
+        out["heldout_fitted_on"] = " ".join(Path(f).parent.name for f in heldout_fit["fit"]["fields"])
+        out.update(flat(heldout_fit.get("parameters", {}), "heldout_fit"))
     return out
 
 
 inputs = snakemake.input  # noqa: F821
-rows = [row(*paths) for paths in zip(inputs.metrics, inputs.fields, inputs.fits)]
+# {scene name: (held-out metrics, held-out fit)}; scenes alone at their size ratio have none
+heldout = {}
+for metrics_path, fit_path in zip(inputs.heldout_metrics, inputs.heldout_fits):
+    metrics = read_yaml(metrics_path)
+    heldout[metrics["scene"]["name"]] = (metrics, read_yaml(fit_path))
+rows = [row(*paths, heldout) for paths in zip(inputs.metrics, inputs.fields, inputs.fits)]
 columns = list(dict.fromkeys(key for r in rows for key in r))
 with atomic_path(snakemake.output.table) as tmp:  # noqa: F821
     with open(tmp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=columns)
+        writer = csv.DictWriter(handle, fieldnames=columns)  # a scene without held-out: empty cells
         writer.writeheader()
         writer.writerows(rows)
-print(f"wrote {snakemake.output.table}: {len(rows)} scenes", file=sys.stderr)  # noqa: F821
+print(f"wrote {snakemake.output.table}: {len(rows)} scenes, {len(heldout)} with a held-out prediction",
+      file=sys.stderr)  # noqa: F821
