@@ -73,6 +73,19 @@ def test_metadata_follows_the_contract(flow_run):
     assert len(frame["id"]) == n_flowing and (frame["type"] != 3).all()
 
 
+def test_flow_outcome_is_the_recorded_velocity_history(flow_run):
+    outdir, meta = flow_run
+    outcome = meta["flow_outcome"]
+    history = json.loads((outdir / outcome["history_file"]).read_text())
+    assert history["step"] == [4000, 8000, 12000]  # one sample per progress report of the flow
+    assert outcome["end_time"] == 12.0 and not outcome["ended_early"] and outcome["samples"] == 3
+    # the sampled bulk velocity is the mass-weighted mean u_x of the dumped grains at that step
+    _, frame = read_dump(outdir / "dumps" / "dump.0000012000.lammpstrj")
+    mass = np.where(frame["type"] == 2, 1.5**3, 1.0)
+    assert outcome["u_x_end"] == pytest.approx(np.sum(mass * frame["vx"]) / np.sum(mass), rel=1e-6)
+    assert outcome["state"] in ("flowing", "accelerating")  # the 25 degree layer moves down the slope
+
+
 def test_settled_lnb_bed_holds_the_requested_grains(flow_run):
     outdir, meta = flow_run
     n_small, n_large = species_counts(36.0, 6.0, 0.58, 1.5, 0.5)
@@ -170,6 +183,7 @@ def test_interrupted_run_resumes_on_the_same_trajectory(flow_run, tmp_path):
     resumed = run_dem(scene_file, run_dir)
     assert [s["script"] for s in resumed["timings"]["sessions"]] == ["in.resume"]
     assert resumed["dump_files"] == meta["dump_files"]
+    assert resumed["flow_outcome"] == meta["flow_outcome"]  # the history continues across the resume
     # every checkpoint chunk starts with a full setup, in the uninterrupted run as after read_restart,
     # so the resumed trajectory is bit for bit the same (up to periodic images in x and y); granular
     # flow is chaotic, any inconsistency would have grown to O(1) d in 8000 steps

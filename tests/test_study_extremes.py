@@ -1,6 +1,6 @@
 """Stability at the edges of what the pipeline accepts: r = 3, compositions 0.05 and 0.95, a
 single large grain, empty bins, data with almost no segregation, and DEM layers that stop or
-keep accelerating (detected by :func:`pysegregate.study.stages.flow_state`, not a silent run)."""
+keep accelerating (detected and recorded by the DEM stage, :mod:`pysegregate.dem.outcome`)."""
 
 import json
 import math
@@ -18,7 +18,6 @@ from pysegregate.dem.runner import run_dem
 from pysegregate.reduce import read_metadata, reduce_run
 from pysegregate.scene import dump_scene
 from pysegregate.study import write_synthetic_run
-from pysegregate.study.stages import flow_state
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _analysis_data import fields  # noqa: E402
@@ -93,27 +92,36 @@ def test_calibration_on_almost_no_segregation(rng):
 TINY = {"mixture": {"size_ratio": 1.5, "f_large": 0.5, "initial": "mixed"}, "flow": {"height": 4.0},
         "momentum": {"model": "transient"},  # the quasi-steady check refuses angles outside the placeholder mu(I) range
         "dem": {"box": {"x": 4.5, "y": 4.5}, "contact": {"kn": 20000.0}, "dt": 5.0e-4, "settle": {"max_time": 100.0, "ke_threshold": 1.0e-4},
-                "run_time": 16.0, "dump_interval": 2.0, "checkpoint_interval": 8.0, "progress_interval": 8.0}}
+                "run_time": 16.0, "dump_interval": 2.0, "checkpoint_interval": 8.0, "progress_interval": 1.0}}
 
 
 @pytest.mark.parametrize("angle, state", [(12.0, "stopped"), (40.0, "accelerating")])
-def test_dem_outside_the_flowing_range_is_detected(tmp_path, angle, state):
-    """Near the ends of the flowing range the run is bounded (run_time) and its outcome is reported.
+def test_dem_outside_the_flowing_range_is_detected(tmp_path, caplog, angle, state):
+    """Near the ends of the flowing range the DEM stage classifies the flow, warns and records it.
 
-    The DEM stage itself records no outcome in metadata.json (see the study report); the study
-    classifies the reduced bulk velocity.
+    A stopped layer ends the run early (``dem.outcome.end_when_stopped``); an accelerating one is
+    bounded by ``run_time``. The recorded state agrees with the velocity of the reduced fields.
     """
-    scene = {**TINY, "flow": {**TINY["flow"], "angle_deg": angle}}
+    scene = {**TINY, "flow": {**TINY["flow"], "angle_deg": angle}, "dem": {**TINY["dem"], "outcome": {"end_when_stopped": True}}}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         meta = run_dem(scene, tmp_path / "dem")
+    outcome = meta["flow_outcome"]
+    assert outcome["state"] == state
+    assert any(r.levelname == "WARNING" and f"has {state} at t =" in r.getMessage() for r in caplog.records)
+    assert any(r.levelname == "WARNING" and f"flow outcome: {state}" in r.getMessage() for r in caplog.records)
     ds = reduce_run(tmp_path / "dem")
-    assert flow_state(ds) == state
     speed = ds.u_x.mean("y").values
+    end = TINY["dem"]["run_time"]
     if state == "stopped":
-        assert np.nanmax(np.abs(speed[-3:])) < 0.05
+        assert outcome["ended_early"] and 10.0 <= outcome["end_time"] < end
+        assert ds.time.values[-1] <= outcome["end_time"] + 1e-9  # the dumps end with the run
+        assert np.nanmax(np.abs(speed[-2:])) < 0.05 and abs(outcome["u_x_end"]) < 0.05
     else:
+        assert not outcome["ended_early"] and outcome["end_time"] == pytest.approx(end)
         assert speed[-1] > 1.5 * speed[len(speed) // 2] > 0
+        quarters = [q["u_x"] for q in outcome["u_x_quarters"]]
+        assert quarters[3] > quarters[2] > quarters[1] > 0
     assert meta["counts"]["2"] > 0
 
 

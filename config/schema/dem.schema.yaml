@@ -130,6 +130,22 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 4000.0
+  outcome:
+    description: >
+      Classification of the flow at every progress report from the bulk down-slope velocity U(t)
+      (mass-weighted mean u_x of the flowing grains), recorded as `flow_outcome` in metadata.json
+      (pysegregate.dem.outcome). With t_end the latest report: `stopped` if the mean U over
+      (3/4 t_end, t_end] is below stopped_velocity, `accelerating` if it exceeds the mean U over
+      (t_end/2, 3/4 t_end] by more than the fraction growth, else `flowing`; `undetermined` before
+      startup_time. Stopped and accelerating layers are logged as WARNINGs.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      stopped_velocity: {description: Last-quarter mean U below which the layer has stopped, in sqrt(g d)., type: number, exclusiveMinimum: 0, default: 0.05}
+      growth: {description: Relative growth of the mean U from the third to the last quarter above which the layer is accelerating., type: number, exclusiveMinimum: 0, default: 0.1}
+      startup_time: {description: Time after the tilt in sqrt(d/g) before which the flow is not classified., type: number, minimum: 0, default: 10.0}
+      end_when_stopped: {description: End the run at the first progress report that finds the layer stopped (the dumps end there)., type: boolean, default: false}
   dump_interval:
     description: Time in sqrt(d/g) between dump frames (one file per frame, flowing grains only).
     type: number

@@ -6,7 +6,8 @@ each with a full setup and followed by the commands), but each chunk is further 
 ``run <end> upto pre no`` that skip the setup, so the trajectory is bit for bit the one the ``lmp``
 executable computes for the same file, while progress (simulated time, rate, estimated time left,
 and the kinetic energy per grain, the variable ``ke_per`` the input must define) is logged between
-pieces. A piece that ends early (``fix halt``) ends the ``run``.
+pieces. A piece that ends early (``fix halt``) ends the ``run``, and so does an ``on_progress``
+callback, called after every piece, that returns True.
 """
 
 from __future__ import annotations
@@ -136,13 +137,14 @@ class _Halts:
 class _Progress:
     """Rate and time-left bookkeeping of one ``run`` command."""
 
-    def __init__(self, lmp, label: str, end: int, dt: float, report: bool):
-        self.lmp, self.label, self.end, self.dt, self.report = lmp, label, end, dt, report
+    def __init__(self, lmp, label: str, end: int, dt: float, report: bool, on_progress: Callable | None = None):
+        self.lmp, self.label, self.end, self.dt, self.report, self.on_progress = lmp, label, end, dt, report, on_progress
         self.start_step = int(lmp.get_thermo("step"))
         self.start_wall = time.perf_counter()
         self.natoms = lmp.get_natoms()
 
-    def __call__(self, step: int) -> None:
+    def __call__(self, step: int) -> bool:
+        """Report the progress at ``step``; True if ``on_progress`` asks to end the run."""
         wall = time.perf_counter() - self.start_wall
         rate = (step - self.start_step) / wall if wall > 0 else float("nan")
         ke = self.lmp.extract_variable("ke_per")  # collective under MPI: every rank evaluates it
@@ -154,6 +156,7 @@ class _Progress:
                 self.label, step * self.dt, self.end * self.dt, rate * self.dt, rate, rate * self.natoms,
                 ke, _format_seconds(eta),
             )
+        return self.on_progress is not None and bool(self.on_progress(self.lmp, step, self.label))
 
 
 def _run_segment(lmp, end: int, progress_steps: int, progress: _Progress, halts: _Halts) -> bool:
@@ -164,16 +167,17 @@ def _run_segment(lmp, end: int, progress_steps: int, progress: _Progress, halts:
         lmp.command(f"run {target} upto" + ("" if first else " pre no") + ("" if target == end else " post no"))
         first = False
         step = int(lmp.get_thermo("step"))
-        progress(step)
-        if step < target or halts.fired(lmp, step):
+        stop = progress(step)
+        if stop or step < target or halts.fired(lmp, step):
             return False
     return True
 
 
-def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool, halts: _Halts) -> None:
+def _run_chunked(lmp, command: str, progress_steps: int, dt: float, report: bool, halts: _Halts,
+                 on_progress: Callable | None) -> None:
     """Execute a ``run`` command as LAMMPS would, in chunks of at most ``progress_steps``."""
     end, every, commands, upto = _parse_run(command, int(lmp.get_thermo("step")))
-    progress = _Progress(lmp, "flow" if upto else "settle", end, dt, report)
+    progress = _Progress(lmp, "flow" if upto else "settle", end, dt, report, on_progress)
     step = int(lmp.get_thermo("step"))
     first = True
     while step < end or first:
@@ -194,6 +198,7 @@ def execute(
     log_path: str | Path | None = None,
     on_run: Callable[[object, str], None] | None = None,
     report: bool = True,
+    on_progress: Callable[[object, int, str], bool] | None = None,
 ) -> None:
     """Execute the input file ``script`` command by command on the LAMMPS instance ``lmp``.
 
@@ -212,6 +217,10 @@ def execute(
         Called as ``on_run(lmp, command)`` after each ``run`` command.
     report : bool
         Log progress (only rank 0 should).
+    on_progress : callable, optional
+        Called as ``on_progress(lmp, step, label)`` after each piece of a ``run`` (``label``:
+        ``flow`` for ``run ... upto``, else ``settle``) on every rank; returning True ends that
+        ``run`` there (its ``every`` commands are still executed).
 
     Raises
     ------
@@ -222,7 +231,7 @@ def execute(
     for command in read_commands(script):
         try:
             if command.split()[0] == "run":
-                _run_chunked(lmp, command, progress_steps, dt, report, halts)
+                _run_chunked(lmp, command, progress_steps, dt, report, halts, on_progress)
             else:
                 lmp.command(command)
                 halts.track(command)

@@ -14,8 +14,15 @@ Layout of a run folder (``pysegregate dem scene.yaml -o results/<scene-id>/dem/`
 ``checkpoints/``       ``restart.<step>`` every ``dem.checkpoint_interval``
 ``dumps/``             ``dump.<step>.lammpstrj``, one frame per file, flowing grains sorted by id
 ``log.*.lammps``       LAMMPS logs; ``dem.log`` the progress log
+``flow_history.json``  bulk velocity and kinetic energy at every progress report of the flow
 ``metadata.json``      written last, when the run is complete (the reduction stage reads it)
 =====================  ==========================================================================
+
+``metadata.json`` holds, besides the contract keys, ``flow_outcome``: whether the layer was
+``flowing``, ``stopped`` or ``accelerating`` (criteria and thresholds in
+:mod:`pysegregate.dem.outcome`, settings ``dem.outcome``), the mean bulk velocity over each
+quarter of the run, and whether the run ended early because the layer stopped
+(``dem.outcome.end_when_stopped``). A stopped or accelerating layer is also logged as a WARNING.
 
 Running the same command again resumes from the newest readable checkpoint; settling, which
 precedes the first checkpoint, is redone from the start if it was interrupted.
@@ -38,6 +45,7 @@ from pysegregate.dem.bed import BASE, LARGE, SMALL, build_bed
 from pysegregate.dem.contact import hooke_restitution, pair_masses, damping_rate
 from pysegregate.dem.driver import execute, working_directory
 from pysegregate.dem.engine import LammpsError, mpiexec, open_lammps, world_rank
+from pysegregate.dem.outcome import FlowMonitor, read_history, summary, truncate_history
 from pysegregate.io import read_yaml, write_json, write_yaml
 from pysegregate.scene import SceneError, dump_scene, load_scene, section_schema
 
@@ -164,6 +172,7 @@ def run_session(outdir: Path, script: str) -> None:
                 log_path=outdir / log_name,
                 on_run=_settle_hook(scene, outdir),
                 report=rank == 0,
+                on_progress=FlowMonitor(outdir, dt, scene["dem"]["outcome"], write=rank == 0),
             )
         finally:
             lmp.close()
@@ -199,6 +208,7 @@ def _contact_record(scene: dict) -> dict:
 def _metadata(scene: dict, outdir: Path) -> dict:
     settle = json.loads((outdir / SETTLE).read_text())
     flow_steps = inputs.steps(scene, scene["dem"]["run_time"])
+    outcome = summary(read_history(outdir), scene["dem"]["outcome"], scene["dem"]["run_time"])
     dumps = sorted(
         (p for p in (outdir / inputs.DUMP_DIR).glob("dump.*.lammpstrj") if _dump_step(p) <= flow_steps),
         key=_dump_step,
@@ -227,6 +237,7 @@ def _metadata(scene: dict, outdir: Path) -> dict:
         "settle": settle,
         "flow_start": scene["dem"]["start"],
         "contact": _contact_record(scene),
+        "flow_outcome": outcome,
         "lammps_version": version,
         "timings": {
             "sessions": sessions,
@@ -235,6 +246,20 @@ def _metadata(scene: dict, outdir: Path) -> dict:
             "atom_steps_per_second": n_flowing * total_steps / wall,
         },
     }
+
+
+def _report_outcome(outcome: dict) -> None:
+    """Log the flow outcome of a finished run: INFO when flowing, WARNING otherwise."""
+    state = outcome["state"]
+    quarters = ", ".join(f"{q['u_x']:.3g}" if q["u_x"] is not None else "-" for q in outcome.get("u_x_quarters", []))
+    text = f"flow outcome: {state} (mean bulk u_x per quarter of the run: {quarters} sqrt(g d))"
+    if state == "flowing":
+        log.info(text)
+    elif state == "undetermined":
+        log.warning("%s: the run is too short to classify (pysegregate.dem.outcome)", text)
+    else:
+        early = f", run ended early at t = {outcome['end_time']:.6g}" if outcome.get("ended_early") else ""
+        log.warning("%s%s: the layer is not in steady flow at this angle", text, early)
 
 
 def read_metadata(outdir: str | Path) -> dict:
@@ -251,6 +276,7 @@ def _prepare(scene: dict, outdir: Path) -> tuple[str, int]:
     if checkpoint is not None:
         log.info("resuming from %s", checkpoint)
         inputs.write_resume_input(scene, outdir, str(checkpoint.relative_to(outdir)))
+        truncate_history(outdir, int(checkpoint.suffix[1:]))
         return "in.resume", int(checkpoint.suffix[1:])
     for stale in [*(outdir / inputs.DUMP_DIR).glob("dump.*"), *(outdir / inputs.CHECKPOINT_DIR).glob("restart.*")]:
         stale.unlink()
@@ -262,6 +288,7 @@ def _prepare(scene: dict, outdir: Path) -> tuple[str, int]:
     )
     inputs.write_inputs(scene, bed, outdir)
     (outdir / SETTLE).unlink(missing_ok=True)
+    truncate_history(outdir, None)
     write_json([], outdir / SESSIONS)
     return "in.chute", 0
 
@@ -316,13 +343,14 @@ def run_dem(scene, outdir: str | Path, *, preset: str | None = None, ranks: int 
         sessions.append({
             "script": script,
             "start_step": start_step,
-            "end_step": inputs.steps(scene, scene["dem"]["run_time"]),
+            "end_step": (read_history(outdir)["step"] or [inputs.steps(scene, scene["dem"]["run_time"])])[-1],
             "wall_seconds": time.perf_counter() - started,
             "ranks": ranks or scene["dem"]["ranks"],
         })
         write_json(sessions, outdir / SESSIONS)
         metadata = _metadata(scene, outdir)
         write_json(metadata, outdir / METADATA)
+        _report_outcome(metadata["flow_outcome"])
         log.info("%s: DEM run complete (%d dump frames)", outdir, len(metadata["dump_files"]))
         return metadata
     finally:

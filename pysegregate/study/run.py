@@ -162,7 +162,7 @@ def _table(rows: list[dict], notes: Mapping[str, str], config: Mapping) -> xr.Da
         "is_reference": ("1", "row is the stage's reference"), "n_seeds": ("1", "number of seeds (replicate runs)"),
         "wall_time_s": ("s", "wall time per run"), "cost_count": ("1", "work per run, in cost_unit"),
         "cost_unit": ("1", "unit of cost_count"), "relative_cost": ("1", "wall time over the stage reference's wall time"),
-        "flow_state": ("1", "DEM flow outcome over the seeds: flowing, stopped or accelerating (pysegregate.study.stages.flow_state)"),
+        "flow_state": ("1", "DEM flow outcome over the seeds: flowing, stopped or accelerating (flow_outcome of the DEM metadata, pysegregate.dem.outcome)"),
         **ERROR_COLUMNS, "n_times": ("1", "compared output times"), "n_heights": ("1", "compared heights"),
         **{f"truth_{k}": (u, f"{n} (against the exact field of the synthetic data)") for k, (u, n) in ERROR_COLUMNS.items()
            if k.startswith("err_")},

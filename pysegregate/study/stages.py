@@ -32,7 +32,7 @@ from pysegregate.reduce import reduce_run
 from pysegregate.study.cases import Case
 from pysegregate.study.synthetic import write_synthetic_run
 
-__all__ = ["run_case", "RUNNERS", "truth_field", "flow_state"]
+__all__ = ["run_case", "RUNNERS", "truth_field"]
 
 log = logging.getLogger("pysegregate.study")
 
@@ -112,26 +112,12 @@ def run_reduction(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.D
     return _result(ds), {"wall_time_s": wall, "cost_count": atoms * frames, "cost_unit": "grain-frames"}
 
 
-def flow_state(fields: xr.Dataset, stopped: float = 0.05, growth: float = 0.1) -> str:
-    """``stopped``, ``accelerating`` or ``flowing``, from the bulk mean downslope velocity U(t).
-
-    Stopped: U over the last quarter of the run is below ``stopped`` (sqrt(g d)). Accelerating: U
-    grew by more than the fraction ``growth`` from the third to the last quarter of the run.
-    """
-    mass = fields["phi"].fillna(0.0)
-    velocity = (fields["u_x"].fillna(0.0) * mass).sum("y") / mass.sum("y")
-    quarters = np.array_split(velocity.values, 4)
-    late, before = float(np.mean(quarters[3])), float(np.mean(quarters[2]))
-    if late < stopped:
-        return "stopped"
-    return "accelerating" if late > (1.0 + growth) * before else "flowing"
-
-
 def run_dem(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset, dict]:
     """Run ``pysegregate dem`` (niced subprocess) for the case's scene with ``dem.seed = seed``, then reduce.
 
     The cost is LAMMPS' wall time (settling and flow, from the run's metadata) and the atom-steps
-    of the flowing grains; the outcome of the flow (:func:`flow_state`) is recorded with it.
+    of the flowing grains; the outcome of the flow (``flow_outcome.state`` of the run's metadata,
+    :mod:`pysegregate.dem.outcome`) is recorded with it.
     A rerun of an interrupted case resumes the DEM from its last checkpoint.
     """
     scene = {**case.scene, "dem": {**case.scene.get("dem", {}), "seed": int(seed)}}
@@ -149,9 +135,9 @@ def run_dem(case: Case, seed, run_dir: Path, settings: dict) -> tuple[xr.Dataset
     meta = json.loads((dem_dir / "metadata.json").read_text())
     ds = reduce_run(dem_dir, case.scene.get("reduce", {}))
     flowing = int(meta["counts"]["1"]) + int(meta["counts"]["2"])
-    steps = int(meta["settle"]["settle_steps"]) + round(float(meta["scene"]["dem"]["run_time"]) / float(meta["dt"]))
+    steps = int(meta["settle"]["settle_steps"]) + round(float(meta["flow_outcome"]["end_time"]) / float(meta["dt"]))
     cost = {"wall_time_s": float(meta.get("timings", {}).get("wall_seconds", wall)), "process_wall_time_s": wall,
-            "cost_count": flowing * steps, "cost_unit": "atom-steps", "flow_state": flow_state(ds)}
+            "cost_count": flowing * steps, "cost_unit": "atom-steps", "flow_state": meta["flow_outcome"]["state"]}
     if not settings.get("keep_dumps", False):
         for name in meta["dump_files"]:
             (dem_dir / name).unlink(missing_ok=True)
