@@ -108,7 +108,7 @@ def test_dem_outside_the_flowing_range_is_detected(tmp_path, caplog, angle, stat
         meta = run_dem(scene, tmp_path / "dem")
     outcome = meta["flow_outcome"]
     assert outcome["state"] == state
-    assert any(r.levelname == "WARNING" and f"has {state} at t =" in r.getMessage() for r in caplog.records)
+    assert any(r.levelname == "WARNING" and f"layer is {state} at t =" in r.getMessage() for r in caplog.records)
     assert any(r.levelname == "WARNING" and f"flow outcome: {state}" in r.getMessage() for r in caplog.records)
     ds = reduce_run(tmp_path / "dem")
     speed = ds.u_x.mean("y").values
@@ -125,13 +125,19 @@ def test_dem_outside_the_flowing_range_is_detected(tmp_path, caplog, angle, stat
     assert meta["counts"]["2"] > 0
 
 
-@pytest.mark.xfail(strict=True, reason="BUG (continuum transient, found by the study): with rtol = 1e-2 the coupled "
-                   "integrator needs more steps and far more Newton failures than with rtol = 1e-4 at 100 cells "
-                   "(318 steps, 358 Newton failures vs 104 and 9); at 200+ cells it runs for many minutes")
 def test_transient_looser_tolerance_is_not_more_expensive():
-    def steps(rtol):
+    # issue #8: with the Newton error scaled by rtol, rtol = 1e-2 took 318 steps and 358 Newton
+    # failures against 148 and 16 at the default rtol = 1e-4 (stages solved too sloppily)
+    def run(rtol):
         scene = {"mixture": {"size_ratio": 1.5, "f_large": 0.5}, "momentum": {"model": "transient"},
                  "continuum": {"cells": 100, "t_end": 20000.0, "n_out": 41, "rtol": rtol}}
-        return solve(scene).attrs["steps"]
+        return solve(scene)
 
-    assert steps(1e-2) <= steps(1e-4)
+    loose, default = run(1e-2), run(1e-4)
+    for cost in ("steps", "newton_iterations", "jacobian_evaluations"):
+        assert loose.attrs[cost] <= default.attrs[cost], cost
+    # failures (each one a retried step, counted in the iterations above) stay of the same order
+    assert loose.attrs["newton_failures"] <= 2 * default.attrs["newton_failures"]
+    # and the loose run stays accurate: y_com_L within 0.2 % of the layer height (measured 0.05 %)
+    height = float(default.y[-1] + default.y[0])
+    assert float(abs(loose.y_com_L - default.y_com_L).max()) < 0.002 * height

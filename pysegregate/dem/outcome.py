@@ -156,7 +156,7 @@ class FlowMonitor:
         if self.write:
             write_json(self.history, self.path)
             if state != self.state and state in ("stopped", "accelerating"):
-                log.warning("flow: the layer has %s at t = %.6g sqrt(d/g) (bulk u_x = %.3g sqrt(g d); criteria in "
+                log.warning("flow: the layer is %s at t = %.6g sqrt(d/g) (bulk u_x = %.3g sqrt(g d); criteria in "
                             "pysegregate.dem.outcome, thresholds dem.outcome)", state, sample[1], sample[2])
         self.state = state
         return state == "stopped" and self.settings["end_when_stopped"]
