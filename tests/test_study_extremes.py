@@ -2,8 +2,6 @@
 single large grain, empty bins, data with almost no segregation, and DEM layers that stop or
 keep accelerating (detected and recorded by the DEM stage, :mod:`pysegregate.dem.outcome`)."""
 
-import json
-import math
 import sys
 import warnings
 from pathlib import Path

@@ -47,7 +47,7 @@ from pysegregate.dem.driver import execute, working_directory
 from pysegregate.dem.engine import LammpsError, mpiexec, open_lammps, world_rank
 from pysegregate.dem.outcome import FlowMonitor, read_history, summary, truncate_history
 from pysegregate.io import read_yaml, write_json, write_yaml
-from pysegregate.scene import SceneError, dump_scene, load_scene, section_schema
+from pysegregate.scene import SceneError, load_scene, section_schema
 
 __all__ = ["run_dem", "run_session", "dem_preset", "apply_preset", "latest_checkpoint", "read_metadata"]
 
