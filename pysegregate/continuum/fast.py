@@ -46,8 +46,8 @@ _STATS = ("steps", "rejected_error", "rejected_check", "newton_failures", "newto
           "rhs_evaluations", "jacobian_evaluations")
 _KL = _KU = 2
 _GAMMA, _D, _W_G, _W_0, _ERR = ts.GAMMA, ts.D, ts.W_G, ts.W_0, ts.ERR
-_NEWTON_TOL, _NEWTON_MAXITER, _POLISH_TOL, _FIRST_SAFETY = (
-    ts.NEWTON_TOL, ts.NEWTON_MAXITER, ts.POLISH_TOL, ts.FIRST_SAFETY)
+_NEWTON_TOL, _NEWTON_MAXITER, _POLISH_TOL, _FIRST_SAFETY, _NEWTON_RTOL = (
+    ts.NEWTON_TOL, ts.NEWTON_MAXITER, ts.POLISH_TOL, ts.FIRST_SAFETY, ts.NEWTON_RTOL)
 _OK, _UNDERFLOW, _SINGULAR = 0, 1, 2
 
 
@@ -367,6 +367,7 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model):
         rate = np.max(np.abs(z0) / scale)
         h0 = 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
     h = min(h0, t_end)
+    newton_rtol = min(rtol, _NEWTON_RTOL)
     steady_time = np.nan
     jac = np.empty((5, n))
     need_jac, fresh, have_previous = True, True, False
@@ -389,7 +390,7 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model):
         dh = _D * h
         g = _GAMMA * h
         for i in range(n):
-            scale[i] = atol + rtol * abs(y[i])
+            scale[i] = atol + newton_rtol * abs(y[i])
             c[i] = y[i] + dh * z0[i]
             guess[i] = y[i] + g * z0[i]
             if have_previous:

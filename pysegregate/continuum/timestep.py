@@ -12,7 +12,11 @@ more than one Newton update, and after a Newton failure) and are solved by a sim
 iteration started from quadratic predictors (through the previous step for the first stage,
 through y and y_g for the second). A first update is accepted when its size squared times the
 quadratic convergence constant seen in the last two-update solve is below the Newton tolerance;
-otherwise the iteration goes on until the rate-based error estimate is. Because the Jacobian of a
+otherwise the iteration goes on until the rate-based error estimate is. The Newton error is
+measured in the scale atol + min(rtol, NEWTON_RTOL) |y|: at looser rtol the stages are still
+solved as tightly as at the default rtol, because sloppier stage solutions were measured to make
+later Newton iterations fail, again and again (issue #8: transient momentum, 100 cells, rtol
+1e-2 took 318 steps and 358 Newton failures, against 148 and 16 at rtol 1e-4). Because the Jacobian of a
 conservative operator has zero column sums, every Newton update conserves sum(y) exactly. If the
 second stage breaks the system's ``check`` it is first polished to ``POLISH_TOL`` (the Newton
 error alone can cross a bound that the exact stage solution keeps).
@@ -51,6 +55,7 @@ NEWTON_TOL = 0.03
 NEWTON_MAXITER = 8
 POLISH_TOL = 1e-9  # Newton tolerance for a stage solution that fails the system's check
 FIRST_SAFETY = 0.3  # a first Newton update is accepted if quadratic * size^2 < FIRST_SAFETY * tol
+NEWTON_RTOL = 1e-4  # the Newton error scale uses min(rtol, NEWTON_RTOL) (the default rtol)
 _GBTRF, _GBTRS = lapack.dgbtrf, lapack.dgbtrs
 
 
@@ -209,7 +214,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0) -> Traject
         newton.factor(jac, h)
         iterations = stats["newton_iterations"]
         dh = D * h
-        scale = atol + rtol * np.abs(y)
+        scale = atol + min(rtol, NEWTON_RTOL) * np.abs(y)
         y1 = None
         g = GAMMA * h
         guess = y + g * z0 if previous is None else y + g * z0 + previous * (g * g)
