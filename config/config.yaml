@@ -1,6 +1,6 @@
 # The embedded default: `snakemake --cores 2` runs it end to end on a 2-core machine in under
-# 15 minutes (measured: 7 min 40 s for `pip install . && snakemake --cores 2`, on a 2-core machine
-# shared with other jobs; each DEM scene about 3.5 min on one core). Keys:
+# 15 minutes (measured for `pip install . && snakemake --cores 2`: 2 min 0 s on an idle 2-core
+# machine, each DEM scene about 45 s on one core; 7 min 40 s while other jobs shared the machine). Keys:
 # config/schema/config.schema.yaml.
 #
 # Three scenes, r = 2 from the three initial configurations, so that the DEM shows the paper's
