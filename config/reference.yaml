@@ -17,35 +17,30 @@
 # of the paper's contact, bias about twice the seed noise of a 5 x 5 x 8 box after 40 sqrt(d/g)).
 # About 1000 (r = 2) to 1550 (r = 1.25, f_L = 0.25) flowing grains + 79 base grains (measured:
 # 831 small + 425 large at r = 1.25, f_L = 0.5, settled in 31.5 sqrt(d/g) to H = 14.3 d). Cost: 17
-# runs, 1.1e11 atom-steps in all at run_time 4000 / 2000 / 1200 for r = 1.25 / 1.5 / 2, i.e. about
-# 5.7 core-hours at the measured 5.5e6 atom-steps per CPU second of `granular` (the campaign was
-# started with `granular`, the same physics as the default `hooke_pairwise`, and keeps it so that
-# its runs resume from their checkpoints). r = 1.25 segregates slowest: from LNB its y_com_L rose
+# runs, 1.1e11 atom-steps in all at run_time 4000 / 2000 / 1200 for r = 1.25 / 1.5 / 2. The
+# first three r = 1.25 scenes (LNB and SNB at f_L = 0.5, LNB at 0.75) ran with `granular` at the
+# measured 5.2e6 atom-steps per CPU second and keep it, so that they stay finished and resume from
+# their checkpoints; the others run with the default `hooke_pairwise`, the same physics (docs/dem.md)
+# at about 1.5x the speed at this size. r = 1.25 segregates slowest: from LNB its y_com_L rose
 # from 3.6 to 10.0 d by t = 2000 and by 0.35 d more over the last quarter of a 3000 run, more than 5 %
 # of its change (not steady), so its runs were raised to 4000 (continued from the checkpoints).
 # Steady state (pysegregate.data.steady_state): the flow outcome is `flowing` and the mean y_com_L
 # of the last quarter of the run differs from that of the quarter before by at most twice its
 # standard error or 5 % of the total change; if a scene fails it, raise its run_time.
 #
-# Order: the blocks run in this order (r = 1.25 first: no r = 1.25 scene had been run, then
-# r = 2, then 1.5); snakemake starts the DEM jobs in the order of the sweep.
+# Order: snakemake starts the DEM jobs in the order of the sweep: r = 2, then 1.5, then the rest of
+# r = 1.25 (the slowest), after the three r = 1.25 scenes that ran first.
 sweep:
   - size_ratios: [1.25]
     initial: [lnb, snb]
     f_large: [0.5]
     angles_deg: [25.0]
-    scene: &slow {dem: {run_time: 4000.0}}
-  - size_ratios: [1.25]
-    initial: [mixed]
-    f_large: [0.5]
-    angles_deg: [25.0]
-    seeds: [1, 2, 3]
-    scene: *slow
+    scene: &first {dem: {run_time: 4000.0, contact: {model: granular}}}
   - size_ratios: [1.25]
     initial: [lnb]
-    f_large: [0.25, 0.75]
+    f_large: [0.75]
     angles_deg: [25.0]
-    scene: *slow
+    scene: *first
   - size_ratios: [2.0]
     initial: [lnb, snb]
     f_large: [0.5]
@@ -68,12 +63,23 @@ sweep:
     angles_deg: [25.0]
     seeds: [1, 2, 3]
     scene: *medium
+  - size_ratios: [1.25]
+    initial: [mixed]
+    f_large: [0.5]
+    angles_deg: [25.0]
+    seeds: [1, 2, 3]
+    scene: &slow {dem: {run_time: 4000.0}}
+  - size_ratios: [1.25]
+    initial: [lnb]
+    f_large: [0.25]
+    angles_deg: [25.0]
+    scene: *slow
 
 scene:
   flow: {height: 15.0}          # also the DEM's target layer height (dem.layer_height: null)
   dem:
     box: {x: 10.0, y: 10.0}
-    contact: {model: granular, kn: 20000.0}
+    contact: {kn: 20000.0}
     dt: 5.0e-4
     settle: {max_time: 300.0, ke_threshold: 1.0e-5}
     dump_interval: 10.0
