@@ -23,7 +23,8 @@
 # their checkpoints; the others run with the default `hooke_pairwise`, the same physics (docs/dem.md)
 # at about 1.5x the speed at this size. r = 1.25 segregates slowest: from LNB its y_com_L rose
 # from 3.6 to 10.0 d by t = 2000 and by 0.35 d more over the last quarter of a 3000 run, more than 5 %
-# of its change (not steady), so its runs were raised to 4000 (continued from the checkpoints).
+# of its change (not steady), so its runs were raised to 4000 (continued from the checkpoints). The mixed start, which has less
+# than half that distance to travel, runs 3000.
 # Steady state (pysegregate.data.steady_state): the flow outcome is `flowing` and the mean y_com_L
 # of the last quarter of the run differs from that of the quarter before by at most twice its
 # standard error or 5 % of the total change; if a scene fails it, raise its run_time.
@@ -68,12 +69,12 @@ sweep:
     f_large: [0.5]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: &slow {dem: {run_time: 4000.0}}
+    scene: {dem: {run_time: 3000.0}}
   - size_ratios: [1.25]
     initial: [lnb]
     f_large: [0.25]
     angles_deg: [25.0]
-    scene: *slow
+    scene: {dem: {run_time: 4000.0}}
 
 scene:
   flow: {height: 15.0}          # also the DEM's target layer height (dem.layer_height: null)
