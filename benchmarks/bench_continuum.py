@@ -13,18 +13,25 @@ The two TR-BDF2 paths take the same steps; the table gives the fast path's error
 difference between the paths. The numba compile time is measured first in a subprocess with an
 empty cache directory (cold JIT), then the first call of this process (loads the cache).
 
-    python benchmarks/bench_continuum.py [--repeats 7] [--cells 200] [--pe 20]
+With ``--against FILE`` (another version of ``pysegregate/continuum/fast.py``, for example
+``git show REV:pysegregate/continuum/fast.py > /tmp/fast_rev.py``) the script instead times that
+version's fast path interleaved with this one on the same scene (both must take the same steps)
+and prints the CPU medians and their ratio: the check that a change of the kernels costs no speed.
+
+    python benchmarks/bench_continuum.py [--repeats 7] [--cells 200] [--pe 20] [--against FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -83,14 +90,42 @@ def first_call(cells: int, pe: float) -> None:
 
 
 def cpu_median(funcs: dict, repeats: int) -> dict:
-    """Median CPU seconds of each function, repeats interleaved."""
+    """Median CPU seconds of each function, repeats interleaved (in alternating order)."""
     samples = {name: [] for name in funcs}
-    for _ in range(repeats):
-        for name, func in funcs.items():
+    for repeat in range(repeats):
+        for name in list(funcs)[:: 1 if repeat % 2 == 0 else -1]:
             start = time.process_time()
-            func()
+            funcs[name]()
             samples[name].append(time.process_time() - start)
     return {name: statistics.median(values) for name, values in samples.items()}
+
+
+def load_fast(path: str):
+    """Another version of fast.py imported from ``path`` (numba caches its kernels beside it)."""
+    spec = importlib.util.spec_from_file_location(Path(path).stem, path)  # the cache records the name
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def compare_fast_paths(path: str, model, f0, times, repeats: int) -> None:
+    """CPU medians of the fast path in ``path`` and in this tree, interleaved, at each tolerance."""
+    import pysegregate.continuum.fast as this
+
+    other = load_fast(path)
+    print(f"fast path of {path} ('other') against this tree's; CPU medians of {repeats} interleaved repeats")
+    for rtol, atol in TOLERANCES:
+        runs = {name: module.integrate_fast(model, f0, times, rtol, atol)
+                for name, module in (("other", other), ("this", this))}
+        if runs["other"].stats != runs["this"].stats:
+            raise SystemExit(f"rtol {rtol:g}: the two versions take different steps "
+                             f"({runs['other'].stats} against {runs['this'].stats})")
+        cpu = cpu_median({"other": lambda: other.integrate_fast(model, f0, times, rtol, atol),
+                          "this": lambda: this.integrate_fast(model, f0, times, rtol, atol)}, repeats)
+        print(f"rtol {rtol:7.0e}: {runs['this'].stats['steps']:4d} steps, other {1e3 * cpu['other']:.3f} ms, "
+              f"this {1e3 * cpu['this']:.3f} ms, this/other {cpu['this'] / cpu['other']:.3f}, "
+              f"max |this - other| {np.abs(runs['this'].states - runs['other'].states).max():.1e}")
 
 
 def main() -> None:
@@ -98,17 +133,22 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--cells", type=int, default=200)
     parser.add_argument("--pe", type=float, default=20.0)
+    parser.add_argument("--against", metavar="FILE", help="another fast.py to time against this one")
     args = parser.parse_args()
-    cold = cold_compile_seconds(args.cells, args.pe)
-    start = time.perf_counter()
-    first_call(args.cells, args.pe)
-    warm = time.perf_counter() - start
+    if not args.against:
+        cold = cold_compile_seconds(args.cells, args.pe)
+        start = time.perf_counter()
+        first_call(args.cells, args.pe)
+        warm = time.perf_counter() - start
     sc = scene(args.cells, args.pe)
     continuum = Model.from_scene(sc)
     grid, system = continuum.grid, build_system(continuum)
     model = fast_model(system)
     f0 = initial_profile(grid, "lnb", sc["mixture"]["f_large"])
     times = output_times(sc["continuum"])
+    if args.against:
+        compare_fast_paths(args.against, model, f0, times, args.repeats)
+        return
     n = grid.cells
     sparsity = sp.diags([np.ones(n - abs(k)) for k in range(-2, 3)], range(-2, 3))
 

@@ -1,10 +1,19 @@
 """The compiled fast path (numba) against the numpy reference path and the exact solution."""
 
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from _continuum_cases import H, Q, assert_physical, constant_scene, paper_scene
 from pysegregate import SceneError, solve
+from pysegregate.continuum import fast
+from pysegregate.continuum import timestep as ts
 from pysegregate.continuum.closures import ConstantDiffusion
 from pysegregate.continuum.exact import cole_hopf
 from pysegregate.continuum.fast import _jacobian, _rhs, fast_model
@@ -99,3 +108,100 @@ def test_auto_falls_back_to_the_reference_path_for_other_closures(monkeypatch):
 def test_unknown_backend_is_a_scene_error():
     with pytest.raises(SceneError, match="backend"):
         validate_scene(constant_scene(20.0, 30, "lnb", backend="fortran"))
+
+
+def test_shared_stage_formulas_compile_to_the_same_arithmetic(rng):
+    """The reference applies them to arrays, the compiled loop cell by cell: equal to the last bit."""
+    y, z0, yg, y1, zg, rhs_1, previous = rng.uniform(-1.0, 1.0, (7, 50))
+    h, s = 0.37, 0.3
+    cases = [
+        ("first_stage", (y, z0, previous, h)),
+        ("second_stage", (y, z0, yg, h)),
+        ("error_rhs", (z0, zg, y1, rhs_1, h)),
+        ("step_curvature", (y, y1, z0, h)),
+        ("hermite", (y, z0, y1, zg, h, s)),
+        ("newton_scale", (y, 1e-3, 1e-6)),
+        ("error_scale", (y, y1, 1e-3, 1e-6)),
+    ]
+    for name, args in cases:
+        reference = getattr(ts, name)(*args)
+        compiled = getattr(fast, "_" + name)
+        cells = [compiled(*(a[i] if np.ndim(a) else a for a in args)) for i in range(y.size)]
+        np.testing.assert_array_equal(np.transpose(cells), np.asarray(reference), err_msg=name)
+    for x in (yg, np.where(y > 0.5, np.nan, yg)):
+        assert fast._scaled_max(x, 1.0 + y1**2) == ts.scaled_max(x, 1.0 + y1**2) or (
+            math.isnan(ts.scaled_max(x, 1.0 + y1**2)) and math.isnan(fast._scaled_max(x, 1.0 + y1**2)))
+
+
+C, V, D = ts.CONTINUE, ts.CONVERGED, ts.DIVERGED
+
+
+@pytest.mark.parametrize("size, previous, quadratic, verdict, constant", [
+    (1e-3, -1.0, -1.0, C, -1.0),  # first update, no constant seen yet: one more update
+    (1e-2, -1.0, 10.0, V, 10.0),  # 10 * 1e-4 < 0.3 * 0.03: the remaining error is small enough
+    (1e-1, -1.0, 10.0, C, 10.0),  # 10 * 1e-2 > 0.3 * 0.03
+    (0.95, 1.0, 10.0, D, 10.0),  # rate 0.95 >= 0.9
+    (1e-3, 0.1, 10.0, V, 0.1),  # rate 0.01: remaining 1e-5 < 0.03; constant 1e-3 / 0.1^2
+    (0.5, 1.0, 10.0, C, 0.5),  # rate 0.5: remaining 0.5 > 0.03
+    (1e-6, 1.0, 10.0, V, 1e-3),  # the constant is floored at 1e-3
+    (0.0, 0.0, 10.0, V, 10.0),  # an exact previous update: no rate, no constant
+    (math.nan, 1.0, 10.0, D, 10.0),
+    (math.inf, -1.0, 10.0, D, 10.0),
+])
+def test_newton_verdict(size, previous, quadratic, verdict, constant):
+    for decide in (ts.newton_verdict, fast._newton_verdict):
+        got = decide(size, previous, quadratic, 0.03)
+        assert got[0] == verdict and got[1] == pytest.approx(constant, rel=1e-15)
+
+
+def test_step_size_control():
+    """Step factors after a rejection and an acceptance, landing on outputs, underflow; both paths."""
+    for shared in ("shrink_after_error", "growth_after_step", "step_end", "underflow"):
+        reference, compiled = getattr(ts, shared), getattr(fast, "_" + shared)
+        cases = {"shrink_after_error": [(8.0,), (1e3,), (math.nan,), (math.inf,), (1.0 + 1e-9,)],
+                 "growth_after_step": [(1.0,), (1e-6,), (0.0,)],
+                 "step_end": [(0.3, 0.7 - 1e-13, 1.0, 2.0), (0.3, 0.5, 1.0, 2.0), (1.0, 1.0 - 1e-12, 3.0, 2.0)],
+                 "underflow": [(1e6, 1e-8, 1.0), (1e6, 1e-9, 1.0), (0.0, 1e-17, 1e-2)]}[shared]
+        assert [reference(*c) for c in cases] == [compiled(*c) for c in cases], shared
+    assert [ts.shrink_after_error(e) for e in (8.0, 1e3, math.nan)] == [0.45, 0.2, 0.2]
+    assert ts.shrink_after_error(1.0 + 1e-9) == pytest.approx(0.9)
+    assert [ts.growth_after_step(e) for e in (1.0, 1e-6, 0.0)] == [pytest.approx(0.9), 5.0, 5.0]
+    assert ts.step_end(0.3, 0.7 - 1e-13, 1.0, 2.0) == 1.0  # lands on the output time
+    assert ts.step_end(0.3, 0.5, 1.0, 2.0) == 0.8
+    assert ts.step_end(1.0, 1.0 - 1e-12, 3.0, 2.0) == 2.0  # lands on t_end
+    assert ts.underflow(1e6, 1e-8, 1.0) and not ts.underflow(1e6, 2e-8, 1.0)
+    assert ts.underflow(0.0, 1e-17, 1e-2) and not ts.underflow(0.0, 1e-15, 1e-2)
+
+
+def test_roundoff_cap_of_both_paths(rng):
+    """h_cap = 0.1 NEWTON_TOL / (D eps max_i (|J| |y|)_i / scale_i); inf for J y = 0."""
+    n = 30
+    y, scale = rng.uniform(0.0, 1.0, n), rng.uniform(1e-6, 1e-4, n)
+    diagonal = np.zeros((5, n))
+    diagonal[2] = rng.normal(size=n)
+    expected = 0.1 * ts.NEWTON_TOL / (ts.D * ts.EPS * np.max(np.abs(diagonal[2] * y) / scale))
+    assert ts.roundoff_step(diagonal, y, scale, 2) == pytest.approx(expected, rel=1e-14)
+    band = rng.normal(size=(5, n))
+    assert fast._roundoff_step(band, y, scale) == ts.roundoff_step(band, y, scale, 2)
+    assert fast._roundoff_step(band, 0.0 * y, scale) == ts.roundoff_step(band, 0.0 * y, scale, 2) == math.inf
+
+
+def test_an_edit_of_the_reference_modules_drops_the_cached_kernels(tmp_path):
+    """numba checks a cached kernel only against fast.py: an edit of timestep.py must recompile it."""
+    package = Path(fast.__file__).parents[1]
+    shutil.copytree(package, tmp_path / "pysegregate", ignore=shutil.ignore_patterns("__pycache__"))
+    probe = ("import numpy as np; from pysegregate.continuum import fast; fast._check(np.zeros(3)); "
+             "print(fast.__file__, sum(fast._check.stats.cache_hits.values()))")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def cache_hits():
+        out = subprocess.run([sys.executable, "-c", probe], env=env, cwd=tmp_path, capture_output=True,
+                             text=True, check=True).stdout.split()
+        assert out[0].startswith(str(tmp_path))
+        return int(out[1])
+
+    assert cache_hits() == 0  # compiled and cached
+    with open(tmp_path / "pysegregate" / "continuum" / "timestep.py", "a") as source:
+        source.write("\nEDITED = True\n")
+    # compiled afresh (numba alone would load the stale kernel), then the fresh cache is loaded
+    assert [cache_hits(), cache_hits()] == [0, 1]

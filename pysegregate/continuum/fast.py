@@ -1,25 +1,41 @@
 """Compiled fast path (numba) of the segregation solver: the whole TR-BDF2 run in one call.
 
 The readable numpy implementation (:mod:`~.discretisation`, :mod:`~.timestep`) is the
-*reference path*; this module re-implements the same algorithm, operation for operation, as
-numba kernels: the face closures and flow state, the van Leer / Gray-Thornton right-hand side,
-its exact penta-diagonal Jacobian, a banded LU with partial pivoting (the unblocked algorithm of
-LAPACK's ``dgbtf2``/``dgbtrs``, multiplying by the pivots' reciprocals) and the step loop of
-:func:`~.timestep.integrate` (simplified Newton with the same predictors and acceptance rules, the
-embedded error estimate, the step-size control, landing on output times, Hermite outputs, the
-steady-state stop). Right-hand side and Jacobian are bit-for-bit those of the reference; the LU
-solves differ in the last bits, so the two paths take the same steps and agree to round-off,
-except that a step whose accept/reject test is borderline to round-off may go either way (the
-results then differ at the level of the tolerances). ``tests/test_continuum_fast.py`` checks
-this, so any change of the algorithm must be made in both paths. Why twins rather than one
-implementation: the reference stays plain numpy, readable and independent of numba, and the
-comparison tests both.
+*reference path*; this module runs the same algorithm as numba kernels.
 
-The wall-cell slope (:func:`~.discretisation.wall_slope`, :func:`~.discretisation.wall_damping`)
-is shared: plain scalar functions of the reference module, jit-compiled here. numba's cache
-tracks only this file's time stamp, so after editing those functions delete the cached kernels
-(``pysegregate/continuum/__pycache__/fast.*.nbi``/``.nbc``); the equality tests catch a stale
-cache.
+*Shared* (one source: plain functions of the reference modules, jit-compiled here): the
+wall-cell slope (:func:`~.discretisation.wall_slope`, :func:`~.discretisation.wall_damping`);
+every step-control decision of :mod:`~.timestep` (the Newton verdict and its convergence
+constant, landing on output times and t_end, the underflow test, the step-size factors after a
+rejection and an acceptance, the first trial step, the round-off cap); its elementwise stage
+formulas (right-hand sides and predictors of both stages, the error estimate, the Newton and
+error scales, the curvature carried to the next step, the Hermite output), which the reference
+applies to whole arrays and the compiled loop one cell at a time; and all constants.
+
+*Twinned* (written again here, operation for operation, because numba cannot run the reference's
+version at its speed): the face closures and flow state, the limited slopes, the right-hand side
+and its exact penta-diagonal Jacobian (loops over faces where the reference evaluates closure
+objects on arrays); the banded LU (the unblocked algorithm of LAPACK's ``dgbtf2``/``dgbtrs``,
+multiplying by the pivots' reciprocals, where the reference calls LAPACK); the Newton iteration
+and the step loop (state in arrays allocated once, statistics in an array, the steady and settle
+stops, output collection, status codes instead of exceptions); the bounds check; and, as loops,
+the scaled maximum and the banded |J| |y| of the round-off cap. numba allocates the temporaries
+of array expressions: applied to whole arrays inside the compiled loop, the shared formulas cost
+21 to 25 % of the benchmark's time, the reference's sliced round-off sum 2 to 8 % and its
+scaled maximum 2 to 3 %; applied cell by cell they cost nothing measurable
+(``benchmarks/bench_continuum.py --against``).
+
+Right-hand side and Jacobian are bit-for-bit those of the reference; the LU solves differ in the
+last bits, so the two paths take the same steps and agree to round-off, except that a step whose
+accept/reject test is borderline to round-off may go either way (the results then differ at the
+level of the tolerances). ``tests/test_continuum_fast.py`` checks this step for step, so a change
+of a twinned piece must be made in both paths. Why twins at all: the reference stays plain numpy,
+readable and independent of numba, and the comparison tests both.
+
+numba checks a cached kernel only against the file that defines it (this one), not against the
+reference modules compiled into it; so the module compares a hash of ``timestep.py`` and
+``discretisation.py`` with the one compiled into the cache and recompiles every kernel if they
+differ (:func:`_drop_stale_cache`).
 
 Supported (:func:`fast_model` returns None otherwise, and :func:`~.solve.solve` falls back to the
 reference path): the built-in closures ``ConstantSegregation``, ``ParticleForceSegregation``,
@@ -32,10 +48,14 @@ also allow fused multiply-adds (``fastmath={"contract"}``, latency-bound recurre
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numpy as np
 from numba import njit
+from numba.core.dispatcher import Dispatcher
 
-from pysegregate.continuum import timestep as ts
+from pysegregate.continuum import discretisation, timestep as ts
 from pysegregate.continuum.closures import (
     ConstantDiffusion,
     ConstantSegregation,
@@ -51,12 +71,29 @@ _JIT = dict(cache=True, error_model="numpy", nogil=True)
 _STATS = ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
           "rhs_evaluations", "jacobian_evaluations")
 _KL = _KU = 2
-_GAMMA, _D, _W_G, _W_0, _ERR = ts.GAMMA, ts.D, ts.W_G, ts.W_0, ts.ERR
-_NEWTON_TOL, _NEWTON_MAXITER, _POLISH_TOL, _FIRST_SAFETY, _NEWTON_RTOL = (
-    ts.NEWTON_TOL, ts.NEWTON_MAXITER, ts.POLISH_TOL, ts.FIRST_SAFETY, ts.NEWTON_RTOL)
 _OK, _UNDERFLOW, _SINGULAR, _STEP_LIMIT = 0, 1, 2, 3
-_EPS = float(np.finfo(float).eps)
-_ROUNDOFF = ts.ROUNDOFF_SAFETY * ts.NEWTON_TOL / ts.D
+
+
+
+def _source_stamp() -> int:
+    """A hash of the reference modules whose functions and constants the kernels compile in."""
+    digest = hashlib.sha256()
+    for module in (ts, discretisation):
+        digest.update(Path(module.__file__).read_bytes())
+    return int.from_bytes(digest.digest()[:7], "little")
+
+
+_SOURCE_STAMP = _source_stamp()
+
+# the functions shared with the reference path, compiled from its source (see the module notes)
+_jit = njit(**_JIT)
+_wall_slope, _wall_damping = _jit(wall_slope), _jit(wall_damping)
+_newton_verdict, _step_end, _underflow = _jit(ts.newton_verdict), _jit(ts.step_end), _jit(ts.underflow)
+_shrink_after_error, _growth_after_step = _jit(ts.shrink_after_error), _jit(ts.growth_after_step)
+_initial_step, _roundoff_cap = _jit(ts.initial_step), _jit(ts.roundoff_cap)
+_newton_scale, _error_scale = _jit(ts.newton_scale), _jit(ts.error_scale)
+_first_stage, _second_stage = _jit(ts.first_stage), _jit(ts.second_stage)
+_error_rhs, _step_curvature, _hermite = _jit(ts.error_rhs), _jit(ts.step_curvature), _jit(ts.hermite)
 
 
 def fast_model(system):
@@ -150,10 +187,6 @@ def _face_closures(f, model):
             d[i] = dif_a * g * (dm * dm)
             dd[i] = 2.0 * dif_a * g * dm * (dif_b - 1.0) + dif_a * (dm * dm) * dg
     return w, dw, d, dd
-
-
-_wall_slope = njit(**_JIT)(wall_slope)
-_wall_damping = njit(**_JIT)(wall_damping)
 
 
 @njit(**_JIT)
@@ -252,7 +285,7 @@ def _factor(jac, h, lu, piv, inv_diag):
         for band in range(kl):
             lu[band, j] = 0.0
         for band in range(kl + ku + 1):
-            lu[kl + band, j] = (-_D * h) * jac[band, j]
+            lu[kl + band, j] = (-ts.D * h) * jac[band, j]
         lu[kv, j] += 1.0
     for j in range(n):
         p = 0
@@ -303,6 +336,31 @@ def _lu_solve(lu, piv, inv_diag, x):
 
 
 @njit(**_JIT)
+def _scaled_max(x, scale):
+    """:func:`~.timestep.scaled_max` as a loop (nan if any term is nan, as np.max)."""
+    out = 0.0
+    for i in range(x.size):
+        q = abs(x[i]) / scale[i]
+        if np.isnan(q):
+            return np.nan
+        out = max(out, q)
+    return out
+
+
+@njit(**_JIT)
+def _roundoff_step(jac, y, scale):
+    """:func:`~.timestep.roundoff_step` for the (5, n) band, as loops."""
+    n = y.size
+    noise = np.zeros(n)
+    for k in range(_KL + _KU + 1):
+        for j in range(n):
+            i = j + k - _KU
+            if 0 <= i < n:
+                noise[i] += abs(jac[k, j] * y[j])
+    return _roundoff_cap(_scaled_max(noise, scale))
+
+
+@njit(**_JIT)
 def _newton(c, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats, x, work):
     """Simplified Newton of x - dh R(x) = c (see ``timestep._Newton.solve``); True if converged.
 
@@ -312,73 +370,20 @@ def _newton(c, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats
     n = c.size
     x[:] = guess
     previous = -1.0
-    for _ in range(_NEWTON_MAXITER):
+    for _ in range(ts.NEWTON_MAXITER):
         _rhs(x, model, work)
         stats[5] += 1
         stats[4] += 1
         for i in range(n):
             work[i] = c[i] + dh * work[i] - x[i]
         delta = _lu_solve(lu, piv, inv_diag, work)
-        size, finite = 0.0, True
-        for i in range(n):
-            x[i] += delta[i]
-            ratio = abs(delta[i]) / scale[i]
-            finite = finite and np.isfinite(ratio)
-            size = max(size, ratio)
-        if not finite:
-            return False
-        if previous < 0.0:
-            if quadratic[0] >= 0.0 and quadratic[0] * size * size < _FIRST_SAFETY * tol:
-                return True
-        else:
-            rate = size / previous if previous > 0 else 0.0
-            if rate >= 0.9:
-                return False
-            if previous > 0:
-                quadratic[0] = max(size / (previous * previous), 1e-3)
-            if size * rate / (1.0 - rate) < tol:
-                return True
+        x += delta
+        size = _scaled_max(delta, scale)
+        verdict, quadratic[0] = _newton_verdict(size, previous, quadratic[0], tol)
+        if verdict != ts.CONTINUE:
+            return verdict == ts.CONVERGED
         previous = size
     return False
-
-
-@njit(**_JIT)
-def _roundoff_step(jac, y, atol, newton_rtol):
-    """:func:`~.timestep.roundoff_step` for the (5, n) band."""
-    n = y.size
-    noise = np.zeros(n)
-    for k in range(5):
-        for j in range(n):
-            i = j + k - _KU
-            if 0 <= i < n:
-                noise[i] += abs(jac[k, j] * y[j])
-    worst = 0.0
-    for i in range(n):
-        worst = max(worst, noise[i] / (atol + newton_rtol * abs(y[i])))
-    worst *= _EPS
-    return _ROUNDOFF / worst if worst > 0.0 else np.inf
-
-
-@njit(**_JIT)
-def _hermite(y0, z0, y1, z1, h, s):
-    """Cubic Hermite interpolant at fraction s of the step."""
-    h00 = (1 + 2 * s) * (1 - s) ** 2
-    h10 = s * (1 - s) ** 2
-    h01 = s * s * (3 - 2 * s)
-    h11 = s * s * (s - 1)
-    return h00 * y0 + h01 * y1 + h * (h10 * z0 + h11 * z1)
-
-
-@njit(**_JIT)
-def _scaled_max(x, atol, rtol, y, y1):
-    """max_i |x_i| / (atol + rtol max(|y_i|, |y1_i|)), nan if any term is nan (as np.max)."""
-    out = 0.0
-    for i in range(x.size):
-        q = abs(x[i]) / (atol + rtol * max(abs(y[i]), abs(y1[i])))
-        if np.isnan(q):
-            return np.nan
-        out = max(out, q)
-    return out
 
 
 @njit(**_JIT)
@@ -386,9 +391,8 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
     """The step loop of ``timestep._integrate``; steady_rate, settle_rate, max_steps < 0 and
     h0 = nan mean "not given".
 
-    The vector formulas of the reference are written as loops over the cells (no temporaries),
-    with the same operations in the same order. Returns (states, count, kept outputs,
-    steady_time or nan, stats, status, t, h).
+    The elementwise formulas of :mod:`~.timestep` are applied one cell at a time, into arrays
+    allocated once. Returns (states, count, kept outputs, steady_time or nan, stats, status, t, h).
     """
     n, n_out = y.size, out_t.size
     y = y.copy()
@@ -397,8 +401,8 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
     lu, piv, inv_diag = np.empty((n, 2 * _KL + _KU + 1)).T, np.empty(n, np.int64), np.empty(n)
     quadratic = np.array([-1.0])
     z0, zg, z1, yg, y1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    c, guess, rhs_1, previous = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    scale, est, polished, work = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    c, guess, rhs_1, previous = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
+    scale, est, bound, polished, work = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     k = 0
     while k < n_out and out_t[k] == 0.0:
         states[k] = y
@@ -407,54 +411,39 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
     _rhs(y, model, z0)
     stats[5] += 1
     if np.isnan(h0):
-        scale[:] = atol + rtol * np.abs(y)
-        rate = np.max(np.abs(z0) / scale)
-        h0 = 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
-    h = min(h0, t_end)
-    h_floor = 1e-14 * min(h, 1.0)  # a step this short (or below 1e-14 t) is an underflow
-    newton_rtol = min(rtol, _NEWTON_RTOL)
+        h0 = _initial_step(y, z0, rtol, atol, t_end)
+    h = h_first = min(h0, t_end)
     steady_time = np.nan
     jac = np.empty((5, n))
-    need_jac, fresh, have_previous, failed = True, True, False, False
+    need_jac, fresh, failed = True, True, False
     h_cap = np.inf
     while k < n_out:
+        for i in range(n):
+            scale[i] = _newton_scale(y[i], rtol, atol)
         if need_jac:
             jac = _jacobian(y, model)
             stats[6] += 1
             need_jac, fresh = False, True
-            h_cap = _roundoff_step(jac, y, atol, newton_rtol)
+            h_cap = _roundoff_step(jac, y, scale)
         capped = h >= h_cap
-        h = min(h, h_cap)
-        t_new = t + h
-        if abs(t_new - out_t[k]) <= 1e-12 * out_t[k]:
-            t_new = out_t[k]
-        if t_new > t_end - 1e-12 * t_end:
-            t_new = t_end
+        t_new = _step_end(t, min(h, h_cap), out_t[k], t_end)
         h = t_new - t
-        if h <= max(1e-14 * t, h_floor):
+        if _underflow(t, h, h_first):
             return states, k, n_out, steady_time, stats, _UNDERFLOW, t, h
         if _factor(jac, h, lu, piv, inv_diag) != 0:
             return states, k, n_out, steady_time, stats, _SINGULAR, t, h
         iterations = stats[4]
-        dh = _D * h
-        g = _GAMMA * h
+        dh = ts.D * h
         for i in range(n):
-            scale[i] = atol + newton_rtol * abs(y[i])
-            c[i] = y[i] + dh * z0[i]
-            guess[i] = y[i] + g * z0[i]
-            if have_previous:
-                guess[i] += previous[i] * (g * g)
-        ok = _newton(c, guess, dh, scale, _NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats, yg, work)
+            c[i], guess[i] = _first_stage(y[i], z0[i], previous[i], h)
+        ok = _newton(c, guess, dh, scale, ts.NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats, yg, work)
         if ok:
             for i in range(n):
-                zg[i] = (yg[i] - y[i]) / dh - z0[i]
-                rhs_1[i] = _W_G * yg[i] + _W_0 * y[i]
-                # predictor: the quadratic through y, y_g with slope z_g at y_g
-                curvature = (zg[i] * g - (yg[i] - y[i])) / (g * g)
-                guess[i] = y[i] + (zg[i] - 2.0 * curvature * g) * h + curvature * h * h
-            ok = _newton(rhs_1, guess, dh, scale, _NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats, y1, work)
+                zg[i], rhs_1[i], guess[i] = _second_stage(y[i], z0[i], yg[i], h)
+            ok = _newton(rhs_1, guess, dh, scale, ts.NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats,
+                         y1, work)
             if ok and not _check(y1):
-                if _newton(rhs_1, y1, dh, scale, _POLISH_TOL, model, lu, piv, inv_diag, quadratic, stats,
+                if _newton(rhs_1, y1, dh, scale, ts.POLISH_TOL, model, lu, piv, inv_diag, quadratic, stats,
                            polished, work):
                     y1[:] = polished
         if not ok:
@@ -465,13 +454,12 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
             need_jac = True
             continue
         for i in range(n):
-            z1[i] = (y1[i] - rhs_1[i]) / dh
-            est[i] = _ERR * h * (z0[i] / _GAMMA - zg[i] / (_GAMMA * (1.0 - _GAMMA))
-                                 + z1[i] / (1.0 - _GAMMA))
-        err = _scaled_max(_lu_solve(lu, piv, inv_diag, est), atol, rtol, y, y1)
+            z1[i], est[i] = _error_rhs(z0[i], zg[i], y1[i], rhs_1[i], h)
+            bound[i] = _error_scale(y[i], y1[i], rtol, atol)
+        err = _scaled_max(_lu_solve(lu, piv, inv_diag, est), bound)
         if not err <= 1.0:
             stats[1] += 1
-            h *= max(0.2, 0.9 * err ** (-1.0 / 3.0)) if np.isfinite(err) else 0.2
+            h *= _shrink_after_error(err)
             continue
         if not _check(y1):
             stats[2] += 1
@@ -480,7 +468,9 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
         j = k
         bad = -1
         while j < n_out and out_t[j] <= t_new:
-            states[j] = _hermite(y, z0, y1, z1, h, (out_t[j] - t) / h)
+            s = (out_t[j] - t) / h
+            for i in range(n):
+                states[j, i] = _hermite(y[i], z0[i], y1[i], z1[i], h, s)
             if bad < 0 and not _check(states[j]):
                 bad = j
             j += 1
@@ -491,9 +481,8 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
         k = j
         t = t_new
         for i in range(n):
-            previous[i] = (y[i] - y1[i] + z1[i] * h) / (h * h)
+            previous[i] = _step_curvature(y[i], y1[i], z1[i], h)
             y[i] = y1[i]
-        have_previous = True
         stats[0] += 1
         _rhs(y, model, z0)
         stats[5] += 1
@@ -516,5 +505,27 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
         failed = False
         if max_steps >= 0 and stats[0] >= max_steps and k < n_out:
             return states, k, n_out, steady_time, stats, _STEP_LIMIT, t, h
-        h *= min(5.0, 0.9 * err ** (-1.0 / 3.0)) if err > 0 else 5.0
+        h *= _growth_after_step(err)
     return states, k, n_out, steady_time, stats, _OK, t, h
+
+
+@njit(**_JIT)
+def _compiled_stamp():
+    """``_SOURCE_STAMP`` as it was when this kernel (and the cached others) were compiled."""
+    return _SOURCE_STAMP
+
+
+def _drop_stale_cache():
+    """Recompile every kernel if numba's cache holds kernels compiled from other reference sources.
+
+    numba checks a cached kernel only against the file that defines it (this one), not against the
+    modules whose functions and constants are compiled into it; ``recompile`` also drops the
+    kernel's cache entries, so that its next call compiles and caches it afresh.
+    """
+    if _compiled_stamp() != _SOURCE_STAMP:
+        ts.log.info("reference sources changed since the numba kernels were cached: recompiling")
+        for kernel in [value for value in globals().values() if isinstance(value, Dispatcher)]:
+            kernel.recompile()
+
+
+_drop_stale_cache()

@@ -44,6 +44,9 @@ that would need more than ``max_steps`` accepted steps raises :class:`StepLimitE
 these, ``t_end = 1e20`` from a steady state took steps of 1e9-1e10 with a Newton failure every
 other step (the predictors extrapolate round-off-level rates over the whole step) and never
 ended. The numpy path logs its progress (time reached, steps) every LOG_INTERVAL seconds.
+
+The step-control decisions and the stage formulas are small plain functions (below) that the
+compiled path (:mod:`~.fast`) compiles from this very source.
 """
 
 from __future__ import annotations
@@ -83,12 +86,154 @@ class StepLimitError(SolverError):
     """More than ``max_steps`` accepted steps would be needed."""
 
 
+# The step-control decisions and stage formulas below are shared with the compiled path
+# (:mod:`~.fast` jit-compiles these very functions): plain arithmetic in the subset numba
+# compiles (no None, no keyword arguments, no np.errstate; globals are frozen as constants; none
+# calls another, which numba would see uncompiled). The stage formulas are elementwise: this
+# module applies them to whole arrays, the compiled loop to one cell at a time (no temporaries).
+
+CONTINUE, CONVERGED, DIVERGED = 0, 1, 2
+"""Verdicts of :func:`newton_verdict`."""
+EPS = float(np.finfo(float).eps)
+
+
+def newton_verdict(size, previous, quadratic, tol):
+    """Decision after a simplified Newton update of scaled size ``size``; returns (verdict, quadratic).
+
+    ``previous`` is the size of the solve's previous update (< 0: this is the first), ``quadratic``
+    the convergence constant |delta_2| / |delta_1|^2 of the last two-update solve (< 0: none yet).
+    A first update converges if the remaining error, about quadratic size^2 (the iteration is
+    quadratic on a fresh Jacobian), is below FIRST_SAFETY tol; a later one if the rate-based
+    remaining error size rate / (1 - rate) is below tol. A rate >= 0.9 or a non-finite size
+    diverges.
+    """
+    if not math.isfinite(size):
+        return DIVERGED, quadratic
+    if previous < 0.0:
+        if quadratic >= 0.0 and quadratic * size * size < FIRST_SAFETY * tol:
+            return CONVERGED, quadratic
+        return CONTINUE, quadratic
+    rate = size / previous if previous > 0 else 0.0
+    if rate >= 0.9:
+        return DIVERGED, quadratic
+    if previous > 0:
+        quadratic = max(size / (previous * previous), 1e-3)
+    if size * rate / (1.0 - rate) < tol:
+        return CONVERGED, quadratic
+    return CONTINUE, quadratic
+
+
+def step_end(t, h, t_out, t_end):
+    """t + h, moved exactly onto the next output time ``t_out`` or ``t_end`` when within round-off.
+
+    (t + (t_out - t) may miss t_out by an ulp.)
+    """
+    t_new = t + h
+    if abs(t_new - t_out) <= 1e-12 * t_out:
+        t_new = t_out
+    if t_new > t_end - 1e-12 * t_end:
+        t_new = t_end
+    return t_new
+
+
+def underflow(t, h, h_first):
+    """Whether h is too short to go on: below 1e-14 t or 1e-14 min(h_first, 1) (the first step)."""
+    return h <= max(1e-14 * t, 1e-14 * min(h_first, 1.0))
+
+
+def shrink_after_error(err):
+    """Factor of h after a step rejected with scaled error ``err`` > 1 (or nan)."""
+    return max(0.2, 0.9 * err ** (-1.0 / 3.0)) if math.isfinite(err) else 0.2
+
+
+def growth_after_step(err):
+    """Factor of h after a step accepted with scaled error ``err`` <= 1."""
+    return min(5.0, 0.9 * err ** (-1.0 / 3.0)) if err > 0 else 5.0
+
+
+def newton_scale(y, rtol, atol):
+    """The scale of the Newton error, atol + min(rtol, NEWTON_RTOL) |y| (elementwise)."""
+    return atol + min(rtol, NEWTON_RTOL) * abs(y)
+
+
+def error_scale(y, y1, rtol, atol):
+    """The scale of the local error, atol + rtol max(|y|, |y1|) (elementwise)."""
+    return atol + rtol * np.maximum(abs(y), abs(y1))
+
+
+def initial_step(y, z0, rtol, atol, t_end):
+    """Default first trial step 0.01 max_i(|y_i| / s_i) / max_i(|z0_i| / s_i), s = atol + rtol |y|.
+
+    t_end if z0 = 0.
+    """
+    scale = atol + rtol * np.abs(y)
+    rate = np.max(np.abs(z0) / scale)
+    return 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
+
+
+def first_stage(y, z0, previous, h):
+    """Right-hand side c of y_g - D h R(y_g) = c and the predictor of y_g (elementwise).
+
+    The predictor continues the quadratic of the last step (``previous``: its curvature, see
+    :func:`step_curvature`; zero before the first step) to t + gamma h.
+    """
+    g = GAMMA * h
+    return y + (D * h) * z0, y + g * z0 + previous * (g * g)
+
+
+def second_stage(y, z0, yg, h):
+    """z_g = R(y_g) (from the first stage's equation), the right-hand side of the second stage
+    and its predictor (the quadratic through y, y_g with slope z_g at y_g); elementwise."""
+    dh, g = D * h, GAMMA * h
+    zg = (yg - y) / dh - z0
+    rhs = W_G * yg + W_0 * y
+    curvature = (zg * g - (yg - y)) / (g * g)
+    return zg, rhs, y + (zg - 2.0 * curvature * g) * h + curvature * h * h
+
+
+def error_rhs(z0, zg, y1, rhs_1, h):
+    """z_1 = R(y_1) (from the second stage's equation) and the unfiltered error estimate (elementwise)."""
+    z1 = (y1 - rhs_1) / (D * h)
+    return z1, ERR * h * (z0 / GAMMA - zg / (GAMMA * (1.0 - GAMMA)) + z1 / (1.0 - GAMMA))
+
+
+def step_curvature(y, y1, z1, h):
+    """Curvature of the quadratic through y (at -h) and y1 with slope z1, the next predictor's (elementwise)."""
+    return (y - y1 + z1 * h) / (h * h)
+
+
+def hermite(y0, z0, y1, z1, h, s):
+    """Cubic Hermite interpolant at fraction s of the step (elementwise)."""
+    h00 = (1 + 2 * s) * (1 - s) ** 2
+    h10 = s * (1 - s) ** 2
+    h01 = s * s * (3 - 2 * s)
+    h11 = s * s * (s - 1)
+    return h00 * y0 + h01 * y1 + h * (h10 * z0 + h11 * z1)
+
+
+def roundoff_cap(ratio):
+    """The step cap ROUNDOFF_SAFETY NEWTON_TOL / (D eps ratio), inf if ratio = 0.
+
+    ``ratio`` = max_i (|J| |y|)_i / scale_i: R's round-off in row i is about eps (|J| |y|)_i (the
+    sizes of the terms that cancel in it), which D h R(y) must keep below the Newton tolerance.
+    """
+    worst = ratio * EPS
+    return ROUNDOFF_SAFETY * NEWTON_TOL / D / worst if worst > 0.0 else math.inf
+
+
+# The compiled path has loop versions of these two (numba would allocate their temporaries).
+
+
+def scaled_max(x, scale):
+    """max_i |x_i| / scale_i (nan if any term is nan)."""
+    return float(np.max(np.abs(x) / scale))
+
+
 def roundoff_step(jac: np.ndarray, y: np.ndarray, scale: np.ndarray, upper: int) -> float:
     """The longest step whose round-off in D h R(y) stays within the Newton tolerance.
 
-    R's round-off in row i is about eps (|J| |y|)_i (the sizes of the terms that cancel in it);
-    h_cap = ROUNDOFF_SAFETY NEWTON_TOL min_i(scale_i / (eps (|J| |y|)_i)) / D, inf if J y = 0.
-    ``jac`` is banded with ``upper`` super-diagonals.
+    :func:`roundoff_cap` of max_i (|J| |y|)_i / scale_i; ``jac`` is banded with ``upper``
+    super-diagonals.
     """
     n = y.size
     noise = np.zeros(n)
@@ -96,8 +241,7 @@ def roundoff_step(jac: np.ndarray, y: np.ndarray, scale: np.ndarray, upper: int)
         shift = k - upper  # band row k holds J[j + shift, j]
         lo, hi = max(0, -shift), min(n, n - shift)
         noise[lo + shift:hi + shift] += np.abs(jac[k, lo:hi] * y[lo:hi])
-    worst = float(np.max(noise / scale)) * np.finfo(float).eps
-    return ROUNDOFF_SAFETY * NEWTON_TOL / D / worst if worst > 0.0 else math.inf
+    return roundoff_cap(scaled_max(noise, scale))
 
 
 @dataclass
@@ -128,7 +272,7 @@ class _Newton:
     def __init__(self, system, stats):
         self.system, self.stats = system, stats
         self.lower, self.upper = system.bands
-        self.quadratic = None  # observed |delta_2| / |delta_1|^2 of the last two-update solve
+        self.quadratic = -1.0  # |delta_2| / |delta_1|^2 of the last two-update solve (< 0: none yet)
 
     def factor(self, jac: np.ndarray, h: float) -> None:
         """LU-factorise M = I - d h J (J in the (lower + upper + 1, n) band layout)."""
@@ -150,30 +294,19 @@ class _Newton:
         Converged when the estimated remaining error (scaled by ``scale``) is below ``tol``.
         """
         x = guess
-        previous = None
+        previous = -1.0  # size of the previous update (none yet)
         for _ in range(NEWTON_MAXITER):
             residual = c + dh * self.system.rhs(x) - x
             self.stats["rhs_evaluations"] += 1
             self.stats["newton_iterations"] += 1
             delta = self.apply_inverse(residual)
             x = x + delta
-            size = float(np.max(np.abs(delta) / scale))
-            if not np.isfinite(size):
+            size = scaled_max(delta, scale)
+            verdict, self.quadratic = newton_verdict(size, previous, self.quadratic, tol)
+            if verdict == CONVERGED:
+                return x
+            if verdict == DIVERGED:
                 return None
-            if previous is None:
-                # first update: the iteration is quadratic (fresh Jacobian), so the remaining
-                # error is about quadratic * size^2, with the constant seen in the last solve
-                if self.quadratic is not None and self.quadratic * size * size < FIRST_SAFETY * tol:
-                    return x
-            else:
-                rate = size / previous if previous > 0 else 0.0
-                if rate >= 0.9:
-                    return None
-                if previous > 0:
-                    self.quadratic = max(size / (previous * previous), 1e-3)
-                # estimated distance to the solution after this update
-                if size * rate / (1.0 - rate) < tol:
-                    return x
             previous = size
         return None
 
@@ -245,49 +378,34 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
     z0 = system.rhs(y)
     stats["rhs_evaluations"] += 1
     if h0 is None:
-        scale = atol + rtol * np.abs(y)
-        rate = np.max(np.abs(z0) / scale)
         with np.errstate(over="ignore"):  # a denormal rate: the first step is t_end
-            h0 = 0.01 * np.max(np.abs(y) / scale) / rate if rate > 0 else t_end
-    h = min(h0, t_end)
-    h_floor = 1e-14 * min(h, 1.0)  # a step this short (or below 1e-14 t) is an underflow
+            h0 = initial_step(y, z0, rtol, atol, t_end)
+    h = h_first = min(h0, t_end)
     steady_time = None
     jac = None
-    previous = None
+    previous = np.zeros_like(y)  # curvature of the last step (none yet: a linear predictor)
     failed = False  # a Newton failure since the last accepted step
     clock = time.monotonic() + LOG_INTERVAL
     while k < out_t.size:
+        scale = newton_scale(y, rtol, atol)
         if jac is None:
             jac = system.jacobian(y)
             stats["jacobian_evaluations"] += 1
             fresh = True
-            h_cap = roundoff_step(jac, y, atol + min(rtol, NEWTON_RTOL) * np.abs(y), newton.upper)
+            h_cap = roundoff_step(jac, y, scale, newton.upper)
         capped = h >= h_cap
-        h = min(h, h_cap)
-        # land exactly on the next output time or the end when within round-off of it
-        # (t + (t_out - t) may miss t_out by an ulp)
-        t_new = t + h
-        if abs(t_new - out_t[k]) <= 1e-12 * out_t[k]:
-            t_new = out_t[k]
-        if t_new > t_end - 1e-12 * t_end:
-            t_new = t_end
+        t_new = step_end(t, min(h, h_cap), out_t[k], t_end)
         h = t_new - t
-        if h <= max(1e-14 * t, h_floor):
+        if underflow(t, h, h_first):
             raise SolverError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
         newton.factor(jac, h)
         iterations = stats["newton_iterations"]
         dh = D * h
-        scale = atol + min(rtol, NEWTON_RTOL) * np.abs(y)
         y1 = None
-        g = GAMMA * h
-        guess = y + g * z0 if previous is None else y + g * z0 + previous * (g * g)
-        yg = newton.solve(y + dh * z0, guess, dh, scale)
+        c, guess = first_stage(y, z0, previous, h)
+        yg = newton.solve(c, guess, dh, scale)
         if yg is not None:
-            zg = (yg - y) / dh - z0
-            rhs_1 = W_G * yg + W_0 * y
-            # predictor: the quadratic through y, y_g with slope z_g at y_g
-            curvature = (zg * g - (yg - y)) / (g * g)
-            guess = y + (zg - 2.0 * curvature * g) * h + curvature * h * h
+            zg, rhs_1, guess = second_stage(y, z0, yg, h)
             y1 = newton.solve(rhs_1, guess, dh, scale)
             if y1 is not None and not system.check(y1):
                 # the Newton error alone may cross a bound the exact stage solution keeps
@@ -300,14 +418,11 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
                 h *= 0.25
             jac = None
             continue
-        z1 = (y1 - rhs_1) / dh
-        est = newton.apply_inverse(
-            ERR * h * (z0 / GAMMA - zg / (GAMMA * (1.0 - GAMMA)) + z1 / (1.0 - GAMMA))
-        )
-        err = float(np.max(np.abs(est) / (atol + rtol * np.maximum(np.abs(y), np.abs(y1)))))
+        z1, est = error_rhs(z0, zg, y1, rhs_1, h)
+        err = scaled_max(newton.apply_inverse(est), error_scale(y, y1, rtol, atol))
         if not err <= 1.0:
             stats["rejected_error"] += 1
-            h *= max(0.2, 0.9 * err ** (-1.0 / 3.0)) if np.isfinite(err) else 0.2
+            h *= shrink_after_error(err)
             continue
         if not system.check(y1):
             stats["rejected_check"] += 1
@@ -317,7 +432,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         pending = []
         j = k
         while j < out_t.size and out_t[j] <= t_new:
-            pending.append(_hermite(y, z0, y1, z1, h, (out_t[j] - t) / h))
+            pending.append(hermite(y, z0, y1, z1, h, (out_t[j] - t) / h))
             j += 1
         bad = next((i for i, yo in enumerate(pending) if not system.check(yo)), None)
         if bad is not None:
@@ -327,8 +442,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         states.extend(pending)
         k = j
         t = t_new
-        # curvature of the quadratic through y (at -h) and y1 with slope z1: next step's predictor
-        previous = (y - y1 + z1 * h) / (h * h)
+        previous = step_curvature(y, y1, z1, h)
         y = y1
         stats["steps"] += 1
         z0 = system.rhs(y)
@@ -353,14 +467,6 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         if time.monotonic() > clock:
             log.info("t = %.6g of %.6g after %d steps (h = %.3g)", t, t_end, stats["steps"], h)
             clock = time.monotonic() + LOG_INTERVAL
-        h *= min(5.0, 0.9 * err ** (-1.0 / 3.0)) if err > 0 else 5.0
+        h *= growth_after_step(err)
     return Trajectory(out_t[: len(states)], np.array(states), steady_time, stats)
 
-
-def _hermite(y0, z0, y1, z1, h, s):
-    """Cubic Hermite interpolant at fraction s of the step."""
-    h00 = (1 + 2 * s) * (1 - s) ** 2
-    h10 = s * (1 - s) ** 2
-    h01 = s * s * (3 - 2 * s)
-    h11 = s * s * (s - 1)
-    return h00 * y0 + h01 * y1 + h * (h10 * z0 + h11 * z1)
