@@ -128,9 +128,8 @@ def test_shared_stage_formulas_compile_to_the_same_arithmetic(rng):
         compiled = getattr(fast, "_" + name)
         cells = [compiled(*(a[i] if np.ndim(a) else a for a in args)) for i in range(y.size)]
         np.testing.assert_array_equal(np.transpose(cells), np.asarray(reference), err_msg=name)
-    for x in (yg, np.where(y > 0.5, np.nan, yg)):
-        assert fast._scaled_max(x, 1.0 + y1**2) == ts.scaled_max(x, 1.0 + y1**2) or (
-            math.isnan(ts.scaled_max(x, 1.0 + y1**2)) and math.isnan(fast._scaled_max(x, 1.0 + y1**2)))
+    for x in (yg, np.where(y > 0.5, np.nan, yg)):  # the loop twin of scaled_max, nan included
+        np.testing.assert_equal(fast._scaled_max(x, 1.0 + y1**2), ts.scaled_max(x, 1.0 + y1**2))
 
 
 C, V, D = ts.CONTINUE, ts.CONVERGED, ts.DIVERGED
@@ -154,23 +153,28 @@ def test_newton_verdict(size, previous, quadratic, verdict, constant):
         assert got[0] == verdict and got[1] == pytest.approx(constant, rel=1e-15)
 
 
-def test_step_size_control():
+@pytest.mark.parametrize("name, args, expected", [
+    ("shrink_after_error", (8.0,), 0.45),  # 0.9 err^(-1/3)
+    ("shrink_after_error", (1.0 + 1e-9,), pytest.approx(0.9)),
+    ("shrink_after_error", (1e3,), 0.2),  # at most five times shorter
+    ("shrink_after_error", (math.nan,), 0.2),
+    ("shrink_after_error", (math.inf,), 0.2),
+    ("growth_after_step", (1.0,), pytest.approx(0.9)),
+    ("growth_after_step", (1e-6,), 5.0),  # at most five times longer
+    ("growth_after_step", (0.0,), 5.0),
+    ("step_end", (0.3, 0.7 - 1e-13, 1.0, 2.0), 1.0),  # lands on the output time
+    ("step_end", (0.3, 0.5, 1.0, 2.0), 0.8),
+    ("step_end", (1.0, 1.0 - 1e-12, 3.0, 2.0), 2.0),  # lands on t_end
+    ("underflow", (1e6, 1e-8, 1.0), True),  # h <= 1e-14 t
+    ("underflow", (1e6, 2e-8, 1.0), False),
+    ("underflow", (0.0, 1e-17, 1e-2), True),  # h <= 1e-14 h_first
+    ("underflow", (0.0, 1e-15, 1e-2), False),
+])
+def test_step_size_control(name, args, expected):
     """Step factors after a rejection and an acceptance, landing on outputs, underflow; both paths."""
-    for shared in ("shrink_after_error", "growth_after_step", "step_end", "underflow"):
-        reference, compiled = getattr(ts, shared), getattr(fast, "_" + shared)
-        cases = {"shrink_after_error": [(8.0,), (1e3,), (math.nan,), (math.inf,), (1.0 + 1e-9,)],
-                 "growth_after_step": [(1.0,), (1e-6,), (0.0,)],
-                 "step_end": [(0.3, 0.7 - 1e-13, 1.0, 2.0), (0.3, 0.5, 1.0, 2.0), (1.0, 1.0 - 1e-12, 3.0, 2.0)],
-                 "underflow": [(1e6, 1e-8, 1.0), (1e6, 1e-9, 1.0), (0.0, 1e-17, 1e-2)]}[shared]
-        assert [reference(*c) for c in cases] == [compiled(*c) for c in cases], shared
-    assert [ts.shrink_after_error(e) for e in (8.0, 1e3, math.nan)] == [0.45, 0.2, 0.2]
-    assert ts.shrink_after_error(1.0 + 1e-9) == pytest.approx(0.9)
-    assert [ts.growth_after_step(e) for e in (1.0, 1e-6, 0.0)] == [pytest.approx(0.9), 5.0, 5.0]
-    assert ts.step_end(0.3, 0.7 - 1e-13, 1.0, 2.0) == 1.0  # lands on the output time
-    assert ts.step_end(0.3, 0.5, 1.0, 2.0) == 0.8
-    assert ts.step_end(1.0, 1.0 - 1e-12, 3.0, 2.0) == 2.0  # lands on t_end
-    assert ts.underflow(1e6, 1e-8, 1.0) and not ts.underflow(1e6, 2e-8, 1.0)
-    assert ts.underflow(0.0, 1e-17, 1e-2) and not ts.underflow(0.0, 1e-15, 1e-2)
+    reference, compiled = getattr(ts, name), getattr(fast, "_" + name)
+    assert reference(*args) == expected
+    assert compiled(*args) == reference(*args)
 
 
 def test_roundoff_cap_of_both_paths(rng):

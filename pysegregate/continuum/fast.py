@@ -12,25 +12,25 @@ formulas (right-hand sides and predictors of both stages, the error estimate, th
 error scales, the curvature carried to the next step, the Hermite output), which the reference
 applies to whole arrays and the compiled loop one cell at a time; and all constants.
 
-*Twinned* (written again here, operation for operation, because numba cannot run the reference's
-version at its speed): the face closures and flow state, the limited slopes, the right-hand side
-and its exact penta-diagonal Jacobian (loops over faces where the reference evaluates closure
+*Twinned* (written again here, operation for operation, where numba cannot compile the reference's
+version, or not at its speed): the face closures and flow state, the limited slopes, the right-hand
+side and its exact penta-diagonal Jacobian (loops over faces where the reference evaluates closure
 objects on arrays); the banded LU (the unblocked algorithm of LAPACK's ``dgbtf2``/``dgbtrs``,
-multiplying by the pivots' reciprocals, where the reference calls LAPACK); the Newton iteration
-and the step loop (state in arrays allocated once, statistics in an array, the steady and settle
-stops, output collection, status codes instead of exceptions); the bounds check; and, as loops,
-the scaled maximum and the banded |J| |y| of the round-off cap. numba allocates the temporaries
-of array expressions: applied to whole arrays inside the compiled loop, the shared formulas cost
-21 to 25 % of the benchmark's time, the reference's sliced round-off sum 2 to 8 % and its
-scaled maximum 2 to 3 %; applied cell by cell they cost nothing measurable
-(``benchmarks/bench_continuum.py --against``).
+multiplying by the pivots' reciprocals, where the reference calls LAPACK through SciPy); the Newton
+iteration and the step loop (state in arrays allocated once, statistics in an array, status codes
+where the reference uses objects, dictionaries, exceptions and logging; the steady and settle
+stops; output collection); the bounds check; and, as loops, the scaled maximum and the banded |J|
+|y| of the round-off cap. numba allocates the temporaries of array expressions: applied to whole
+arrays inside the compiled loop, the shared formulas cost 21 to 25 % of the benchmark's time, the
+reference's sliced round-off sum 2 to 8 % and its scaled maximum 2 to 3 %; applied cell by cell
+they cost nothing measurable (``benchmarks/bench_continuum.py --against``).
 
 Right-hand side and Jacobian are bit-for-bit those of the reference; the LU solves differ in the
 last bits, so the two paths take the same steps and agree to round-off, except that a step whose
 accept/reject test is borderline to round-off may go either way (the results then differ at the
 level of the tolerances). ``tests/test_continuum_fast.py`` checks this step for step, so a change
-of a twinned piece must be made in both paths. Why twins at all: the reference stays plain numpy,
-readable and independent of numba, and the comparison tests both.
+of a twinned piece must be made in both paths (the reference stays plain numpy, readable and
+independent of numba, and the comparison tests both).
 
 numba checks a cached kernel only against the file that defines it (this one), not against the
 reference modules compiled into it; so the module compares a hash of ``timestep.py`` and
@@ -40,7 +40,7 @@ differ (:func:`_drop_stale_cache`).
 Supported (:func:`fast_model` returns None otherwise, and :func:`~.solve.solve` falls back to the
 reference path): the built-in closures ``ConstantSegregation``, ``ParticleForceSegregation``,
 ``ConstantDiffusion``, ``ShearRateDiffusion`` and either no flow model or ``QuasiSteadyFlow``.
-Kernels are compiled with ``cache=True`` (once per machine: 10 to 30 s on a loaded 2-core
+Kernels are compiled with ``cache=True`` (once per machine: 10 to 40 s on a loaded 2-core
 machine; later processes load the cache in under a second) and ``error_model="numpy"`` (IEEE
 arithmetic, no Python exceptions or floating-point warnings inside the loop); the two LU kernels
 also allow fused multiply-adds (``fastmath={"contract"}``, latency-bound recurrences).

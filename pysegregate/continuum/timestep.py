@@ -192,13 +192,19 @@ def second_stage(y, z0, yg, h):
 
 
 def error_rhs(z0, zg, y1, rhs_1, h):
-    """z_1 = R(y_1) (from the second stage's equation) and the unfiltered error estimate (elementwise)."""
+    """z_1 = R(y_1) (from the second stage's equation) and the unfiltered error estimate.
+
+    Elementwise; the estimate still has to be filtered by M^{-1}.
+    """
     z1 = (y1 - rhs_1) / (D * h)
     return z1, ERR * h * (z0 / GAMMA - zg / (GAMMA * (1.0 - GAMMA)) + z1 / (1.0 - GAMMA))
 
 
 def step_curvature(y, y1, z1, h):
-    """Curvature of the quadratic through y (at -h) and y1 with slope z1, the next predictor's (elementwise)."""
+    """Curvature of the quadratic through y (at -h) and y1 with slope z1 (elementwise).
+
+    The next step's first predictor continues this quadratic.
+    """
     return (y - y1 + z1 * h) / (h * h)
 
 
