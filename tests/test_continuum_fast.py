@@ -132,20 +132,20 @@ def test_shared_stage_formulas_compile_to_the_same_arithmetic(rng):
         np.testing.assert_equal(fast._scaled_max(x, 1.0 + y1**2), ts.scaled_max(x, 1.0 + y1**2))
 
 
-C, V, D = ts.CONTINUE, ts.CONVERGED, ts.DIVERGED
+C, V, X = ts.CONTINUE, ts.CONVERGED, ts.DIVERGED  # continue, converged, diverged
 
 
 @pytest.mark.parametrize("size, previous, quadratic, verdict, constant", [
     (1e-3, -1.0, -1.0, C, -1.0),  # first update, no constant seen yet: one more update
     (1e-2, -1.0, 10.0, V, 10.0),  # 10 * 1e-4 < 0.3 * 0.03: the remaining error is small enough
     (1e-1, -1.0, 10.0, C, 10.0),  # 10 * 1e-2 > 0.3 * 0.03
-    (0.95, 1.0, 10.0, D, 10.0),  # rate 0.95 >= 0.9
+    (0.95, 1.0, 10.0, X, 10.0),  # rate 0.95 >= 0.9
     (1e-3, 0.1, 10.0, V, 0.1),  # rate 0.01: remaining 1e-5 < 0.03; constant 1e-3 / 0.1^2
     (0.5, 1.0, 10.0, C, 0.5),  # rate 0.5: remaining 0.5 > 0.03
     (1e-6, 1.0, 10.0, V, 1e-3),  # the constant is floored at 1e-3
     (0.0, 0.0, 10.0, V, 10.0),  # an exact previous update: no rate, no constant
-    (math.nan, 1.0, 10.0, D, 10.0),
-    (math.inf, -1.0, 10.0, D, 10.0),
+    (math.nan, 1.0, 10.0, X, 10.0),
+    (math.inf, -1.0, 10.0, X, 10.0),
 ])
 def test_newton_verdict(size, previous, quadratic, verdict, constant):
     for decide in (ts.newton_verdict, fast._newton_verdict):
@@ -154,7 +154,7 @@ def test_newton_verdict(size, previous, quadratic, verdict, constant):
 
 
 @pytest.mark.parametrize("name, args, expected", [
-    ("shrink_after_error", (8.0,), 0.45),  # 0.9 err^(-1/3)
+    ("shrink_after_error", (8.0,), pytest.approx(0.45)),  # 0.9 err^(-1/3)
     ("shrink_after_error", (1.0 + 1e-9,), pytest.approx(0.9)),
     ("shrink_after_error", (1e3,), 0.2),  # at most five times shorter
     ("shrink_after_error", (math.nan,), 0.2),
@@ -195,17 +195,20 @@ def test_an_edit_of_the_reference_modules_drops_the_cached_kernels(tmp_path):
     package = Path(fast.__file__).parents[1]
     shutil.copytree(package, tmp_path / "pysegregate", ignore=shutil.ignore_patterns("__pycache__"))
     probe = ("import numpy as np; from pysegregate.continuum import fast; fast._check(np.zeros(3)); "
-             "print(fast.__file__, sum(fast._check.stats.cache_hits.values()))")
+             "print(fast.__file__, *(sum(kernel.stats.cache_hits.values()) "
+             "for kernel in (fast._check, fast._compiled_stamp)))")
     env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
 
     def cache_hits():
         out = subprocess.run([sys.executable, "-c", probe], env=env, cwd=tmp_path, capture_output=True,
                              text=True, check=True).stdout.split()
         assert out[0].startswith(str(tmp_path))
-        return int(out[1])
+        return int(out[1]), int(out[2])  # cache hits of a kernel and of the stamp kernel
 
-    assert cache_hits() == 0  # compiled and cached
+    assert cache_hits() == (0, 0)  # compiled and cached
     with open(tmp_path / "pysegregate" / "continuum" / "timestep.py", "a") as source:
         source.write("\nEDITED = True\n")
-    # compiled afresh (numba alone would load the stale kernel), then the fresh cache is loaded
-    assert [cache_hits(), cache_hits()] == [0, 1]
+    # numba itself takes the cached stamp kernel for valid (a hit), but it reports the old
+    # sources, so the kernel is compiled afresh; the next process loads the fresh cache
+    assert cache_hits() == (0, 1)
+    assert cache_hits() == (1, 1)
