@@ -74,7 +74,6 @@ _KL = _KU = 2
 _OK, _UNDERFLOW, _SINGULAR, _STEP_LIMIT = 0, 1, 2, 3
 
 
-
 def _source_stamp() -> int:
     """A hash of the reference modules whose functions and constants the kernels compile in."""
     digest = hashlib.sha256()
