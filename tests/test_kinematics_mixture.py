@@ -59,8 +59,8 @@ def test_basal_slip_moves_the_layer_without_changing_segregation():
 
 
 def test_mixture_rheology_is_refused_where_it_is_not_used_and_outside_the_flowing_range():
-    with pytest.raises(SceneError, match=r"rheology\.mu_s_large.*quasi_steady only, not 'transient'"):
-        solve({**SCENE, "rheology": {"I0_large": 0.05}, "momentum": {"model": "transient"}})
+    with pytest.raises(SceneError, match=r"rheology\.mu_s_large.*quasi_steady or transient, not 'auto'"):
+        solve({**SCENE, "rheology": {"I0_large": 0.05}, "momentum": {"model": "auto"}})
     with pytest.raises(SceneError, match=r"rheology\.mu_s_large = 0\.5"):
         solve({**SCENE, "rheology": {"mu_s_large": 0.5}})
 

@@ -80,14 +80,15 @@ properties:
           Static friction of the large grains; mu_s is then that of the small ones and mu_s(f) is
           linear in the local large fraction f (mixture rheology, pysegregate.continuum.mixture_rheology;
           this package's own form, fitted to its DEM). null = mu_s (composition-independent).
-          Used by momentum quasi_steady only.
+          Used by momentum quasi_steady and transient (not auto).
         type: [number, "null"]
         exclusiveMinimum: 0
         default: null
       I0_large:
         description: >
           I0 of the large grains, with I0(f) linear in f between I0 (small) and I0_large; null = I0.
-          Measured with pysegregate.continuum.mixture_rheology.fit_mixture_rheology. Quasi-steady only.
+          Measured with pysegregate.continuum.mixture_rheology.fit_mixture_rheology. Quasi-steady and
+          transient (not auto).
         type: [number, "null"]
         exclusiveMinimum: 0
         default: null
@@ -95,12 +96,13 @@ properties:
         description: >
           Basal slip velocity in sqrt(g d) with only small grains at the base; the slip is linear in the
           large fraction of the lowest cell. It moves the whole layer (u_x and the bulk velocity U), not
-          the shear rate. Quasi-steady only.
+          the shear rate. Quasi-steady and transient (there as the Navier slip length that gives it in
+          the steady flow, so the base slips only as it shears; not with momentum.slip_velocity > 0).
         type: number
         minimum: 0
         default: 0.0
       slip_large:
-        description: Basal slip velocity in sqrt(g d) with only large grains at the base (quasi-steady only).
+        description: Basal slip velocity in sqrt(g d) with only large grains at the base (see slip_small).
         type: number
         minimum: 0
         default: 0.0
@@ -195,8 +197,8 @@ properties:
           1-D transient momentum balance du/dt = g sin(theta) + (1/(phi rho)) d tau/dy with
           tau = mu(I) P sign(gammadot), I on the local d_mix, hydrostatic P, coupled both ways with
           the segregation equation (pysegregate.continuum.momentum). Needs a steady flowing angle
-          only for slip_velocity > 0; outside the flowing range it warns and reports whether the
-          layer stopped or accelerated.
+          only for slip_velocity > 0 or the mixture rheology (rheology.mu_s_large, ...); outside
+          the flowing range it warns and reports whether the layer stopped or accelerated.
         properties: &transient_properties
           initial_velocity:
             description: >

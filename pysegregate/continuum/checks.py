@@ -77,9 +77,18 @@ def is_mixture(scene: dict) -> bool:
 
 
 @scene_check("continuum")
-def _mixture_needs_quasi_steady(scene: dict) -> None:
-    if is_mixture(scene) and scene["momentum"]["model"] not in ("quasi_steady", "dem"):
+def _mixture_momentum(scene: dict) -> None:
+    if not is_mixture(scene):
+        return
+    momentum, rheology = scene["momentum"], scene["rheology"]
+    if momentum["model"] == "auto":
         raise SceneError(
-            f"rheology.mu_s_large / I0_large / slip_small / slip_large (composition-dependent rheology) are "
-            f"used by momentum.model = quasi_steady only, not {scene['momentum']['model']!r}: set them to "
-            "null / 0 or use quasi_steady")
+            "rheology.mu_s_large / I0_large / slip_small / slip_large (composition-dependent rheology) are "
+            "used by momentum.model = quasi_steady or transient, not 'auto': its error bound was measured "
+            "with the composition-independent mu(I) only; choose quasi_steady or transient, or set them "
+            "to null / 0")
+    slips = any(rheology.get(k, 0.0) != 0.0 for k in ("slip_small", "slip_large"))
+    if momentum["model"] == "transient" and slips and momentum.get("slip_velocity", 0.0) > 0:
+        raise SceneError(
+            f"'momentum.slip_velocity' = {momentum['slip_velocity']}: must be 0 when rheology.slip_small / "
+            "slip_large set the basal slip (the mixture's slip replaces it)")

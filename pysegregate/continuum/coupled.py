@@ -122,7 +122,7 @@ class CoupledSystem:
 
     def flow_state(self, f: np.ndarray, u: np.ndarray) -> FlowState:
         """Shear rate and stress magnitude at the interior faces, as the closures receive them."""
-        faces = self.momentum.faces(u, self.d_mix(f))
+        faces = self.momentum.faces(u, self.d_mix(f), f)
         return FlowState(faces.magnitude[1:], faces.friction_stress[1:])
 
     def rhs(self, y: np.ndarray) -> np.ndarray:
@@ -130,7 +130,7 @@ class CoupledSystem:
         f, u = self.split(y)
         return self.join(
             self.operator.rhs(f, self.flow_state(f, u)),
-            self.momentum.acceleration(u, self.d_mix(f)),
+            self.momentum.acceleration(u, self.d_mix(f), f),
         )
 
     def check(self, y: np.ndarray) -> bool:
@@ -153,7 +153,7 @@ class CoupledSystem:
         n, m = f.size, self.momentum
         dy, r1 = m.dy, self.size_ratio - 1.0
         d_mix = self.d_mix(f)
-        faces = m.faces(u, d_mix)
+        faces = m.faces(u, d_mix, f)
         state = FlowState(faces.magnitude[1:], faces.friction_stress[1:])
         ab = np.zeros((9, 2 * n))
 
@@ -186,7 +186,7 @@ class CoupledSystem:
         add_face(i, 2 * i + 1, -c)
 
         # u-u: the momentum Jacobian (tridiagonal)
-        uu = m.jacobian(u, d_mix)
+        uu = m.jacobian(u, d_mix, f)
         for off in (-1, 0, 1):
             diag = uu.diagonal(off)
             cols = np.arange(max(0, off), min(n, n + off))
@@ -200,7 +200,29 @@ class CoupledSystem:
         for col in (2 * (k - 1), 2 * k):
             add(2 * k + 1, col, -0.5 * s[1:])  # face k is the lower face of cell k
             add(2 * (k - 1) + 1, col, 0.5 * s[1:])  # and the upper face of cell k - 1
+        if m.mixture is not None:
+            self._add_mixture_terms(add, add_face, faces, d_t, f, d_mix)
         return ab
+
+    def _add_mixture_terms(self, add, add_face, faces, d_t, f, d_mix):
+        """The Jacobian terms of the mixture rheology: mu_s(f), I0(f) at the faces, slip length l(f_0)."""
+        m, n, r1 = self.momentum, f.size, self.size_ratio - 1.0
+        i, k = np.arange(n - 1), np.arange(1, n)
+        # f rows: |tau| = mu P at the interior face i depends on f_face = (f_i + f_{i+1}) / 2
+        c = d_t * faces.friction_stress_per_composition[1:] * 0.5
+        add_face(i, 2 * i, c)
+        add_face(i, 2 * i + 2, c)
+        # u rows: tau at face k (the base face: cell 0; face k >= 1: mean of cells k - 1 and k)
+        s = faces.stress_per_composition / (m.phi * RHO * m.dy)
+        add(np.array([1]), np.array([0]), -s[:1])
+        for col in (2 * (k - 1), 2 * k):
+            add(2 * k + 1, col, -0.5 * s[1:])
+            add(2 * (k - 1) + 1, col, 0.5 * s[1:])
+        # the base shear rate u_0 / (dy / 2 + l_slip + l(f_0)) through l(f_0), at fixed d_mix and via d_mix_0
+        _, dl_df, dl_dd = m.mixture_slip(d_mix, f)
+        base = m.spacing(d_mix, f)[0]
+        dgd = -faces.gammadot[0] / base * (dl_df + dl_dd * r1)
+        add(np.array([1]), np.array([0]), np.array([-faces.tangent[0] * dgd / (m.phi * RHO * m.dy)]))
 
 
 def build_coupled(model: Model) -> tuple[CoupledSystem, np.ndarray]:
@@ -229,7 +251,7 @@ def time_scales(model: Model) -> dict:
     """
     height, f_mean = model.grid.height, model.f_large
     d_mix = 1.0 + (model.size_ratio - 1.0) * f_mean
-    t_u = 1.0 / model.momentum.relaxation_rate(d_mix)
+    t_u = 1.0 / model.momentum.relaxation_rate(d_mix, np.full(model.grid.cells, f_mean))
     mid = Grid(height, 2)  # its only interior face is at H / 2
     operator = SegregationOperator(mid, model.segregation, model.diffusion)
     state = QuasiSteadyFlow(mid, model.angle, model.phi, model.rheology, model.size_ratio).state(np.full(2, f_mean))
@@ -269,9 +291,9 @@ def choose_model(model: Model) -> tuple[str, dict]:
     return choice, info
 
 
-def _cell_shear_rate(momentum: LayerMomentum, u: np.ndarray) -> np.ndarray:
+def _cell_shear_rate(momentum: LayerMomentum, u: np.ndarray, d_mix=1.0, f=None) -> np.ndarray:
     """du/dy at the cell centres: mean of the cell's two faces (zero at the free surface)."""
-    faces = np.append(momentum.shear_rate(u), 0.0)
+    faces = np.append(momentum.shear_rate(u, d_mix, f), 0.0)
     return 0.5 * (faces[1:] + faces[:-1])
 
 
@@ -313,10 +335,10 @@ def solve_coupled(model: Model) -> xr.Dataset:
     ds["u_x"] = (("time", "y"), u, {"units": "sqrt(g*d)", "long_name": "down-slope velocity (cell centre)"})
     ds["shear_rate"] = (
         ("time", "y"),
-        np.array([_cell_shear_rate(system.momentum, v) for v in u]),
+        np.array([_cell_shear_rate(system.momentum, v, system.d_mix(c), c) for v, c in zip(u, f)]),
         {"units": "sqrt(g/d)", "long_name": "shear rate du/dy (cell centre, mean of the two faces)"},
     )
-    outcome = classify(system.momentum, u[-1], system.d_mix(f[-1]))
+    outcome = classify(system.momentum, u[-1], system.d_mix(f[-1]), f=f[-1])
     ds.attrs.update(attrs, momentum_model="transient", momentum_outcome=outcome)
     log.info("momentum transient: the layer is %s at t = %.6g", outcome, run.times[-1])
     return ds

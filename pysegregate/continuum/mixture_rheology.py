@@ -1,4 +1,4 @@
-"""Composition-dependent mu(I) and basal slip of the mixture, for the quasi-steady flow.
+"""Composition-dependent mu(I) and basal slip of the mixture, for the quasi-steady and transient flows.
 
 Form (this package's own, fitted to its DEM; not a published law): the Jop et al. (2006) mu(I)
 on the local mean diameter d_mix = 1 + (r - 1) f, with the static friction and the
@@ -19,6 +19,12 @@ In the steady chute flow mu = tan(theta) everywhere, so I(f) = I0(f) (tan(theta)
 now depends on the composition through I(f) as well as d_mix. The slip moves the whole layer and
 does not change gammadot or |tau|, so it changes u_x and the bulk velocity U but not the
 segregation closures.
+
+In the transient momentum balance (:class:`~.momentum.LayerMomentum` with ``mixture``) mu_s and I0
+are taken at the face composition of every stress face, and the slip enters as a Navier slip
+length l(f_0) = u_b(f_0) / gammadot_b(f_0) (:meth:`MixtureRheology.slip_length`), gammadot_b the
+steady base shear rate of the lowest cell's composition: the base slips only as it shears (none at
+rest), and at u_b(f_0) in the steady flow, as here. There the slip does change the shear history.
 
 :func:`fit_mixture_rheology` measures I(f) and u_b(f_0) in reduced DEM fields with stresses
 (local, time-smoothed values in the bulk bins, least-squares lines in f) and returns the
@@ -75,6 +81,32 @@ class MixtureRheology:
     def slip(self, f_base):
         """Basal slip velocity for the large fraction ``f_base`` of the lowest cell."""
         return self.slip_small + (self.slip_large - self.slip_small) * np.asarray(f_base, dtype=float)
+
+    def at(self, f) -> JopRheology:
+        """The Jop law with mu_s(f) and I0(f) (arrays for an array ``f``; mu_m common)."""
+        f = np.asarray(f, dtype=float)
+        return JopRheology(self.small.mu_s + (self.large.mu_s - self.small.mu_s) * f, self.small.mu_m,
+                           self.small.I0 + (self.large.I0 - self.small.I0) * f)
+
+    def friction_per_composition(self, inertial, f):
+        """d mu / d f at fixed I: (mu_s' I0(f) - (mu_m - mu_s(f)) I I0' / (I + I0(f))) / (I + I0(f))."""
+        law = self.at(f)
+        mu_s_slope, i0_slope = self.large.mu_s - self.small.mu_s, self.large.I0 - self.small.I0
+        return (mu_s_slope * law.I0 - (law.mu_m - law.mu_s) * inertial * i0_slope / (inertial + law.I0)) / (
+            inertial + law.I0)
+
+    def slip_length(self, mu: float, f_base: float, root_pressure: float, d_base: float):
+        """Navier slip length that gives the slip u_b(f_base) in the steady flow, and its derivatives.
+
+        l = u_b(f_0) / gammadot_b with the steady base shear rate gammadot_b = I(f_0) sqrt(P_0 / rho)
+        / d_0 (``root_pressure`` = sqrt(P_0 / rho), ``d_base`` = d_mix of the base, ``mu`` =
+        tan(theta)). Returns (l, dl / df_0 at fixed d_0, dl / dd_0 at fixed f_0).
+        """
+        inertial, slope = self.inertial_number(mu, f_base)
+        rate = inertial * root_pressure / d_base
+        length = self.slip(f_base) / rate
+        return float(length), float((self.slip_large - self.slip_small) / rate - length * slope / inertial), float(
+            length / d_base)
 
     @classmethod
     def from_scene(cls, scene: dict) -> "MixtureRheology":

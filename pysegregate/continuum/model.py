@@ -137,16 +137,20 @@ class Model:
         """The transient momentum operator (:class:`~.momentum.LayerMomentum`; built on first use).
 
         A requested slip velocity sets the Navier slip length that gives it in the steady flow
-        (d_mix of the mean composition).
+        (d_mix and inertial number of the mean composition). The mixture rheology, if any, enters
+        the operator (mu_s(f), I0(f) at the faces and its slip u_b(f_0)).
         """
         from pysegregate.continuum.momentum import LayerMomentum
 
-        mom, height = self.momentum_settings, self.grid.height
+        mom, height, mixture = self.momentum_settings, self.grid.height, self.mixture_rheology
         slip_length = 0.0
         if mom["slip_velocity"] > 0:
-            base_rate = self.rheology.inertial_number(math.tan(self.angle)) * math.sqrt(
+            tan = math.tan(self.angle)
+            inertial = self.rheology.inertial_number(tan) if mixture is None else float(
+                mixture.inertial_number(tan, self.f_large)[0])
+            base_rate = inertial * math.sqrt(
                 self.phi * math.cos(self.angle) * height
             ) / (1.0 + (self.size_ratio - 1.0) * self.f_large)
             slip_length = mom["slip_velocity"] / base_rate
         return LayerMomentum(self.angle, height, self.phi, self.rheology, self.grid.cells,
-                             floor=mom["shear_rate_floor"], slip_length=slip_length)
+                             floor=mom["shear_rate_floor"], slip_length=slip_length, mixture=mixture)

@@ -10,7 +10,9 @@ The down-slope velocity u(y, t) of a layer of height H on a chute inclined at th
 with the Jop et al. (2006) law mu(I) = mu_s + (mu_m - mu_s) I / (I + I0), g = 1 and the grain
 density rho = 6/pi (units of d, sqrt(d/g), m g / d^2). Boundary conditions: a Navier slip law
 u(0) = l_slip gammadot(0) at the base (l_slip = 0, the default, is no slip) and tau(H) = 0 at the
-free surface (automatic, P(H) = 0).
+free surface (automatic, P(H) = 0). With a composition-dependent (mixture) rheology,
+mu_s and I0 vary with the local large fraction and the slip length with the lowest cell's
+composition (``LayerMomentum.mixture``).
 
 Regularisation. At gammadot = 0 (the start from rest, and the free surface) the effective
 viscosity mu P / |gammadot| is infinite. We replace |gammadot| by the smooth floor
@@ -57,6 +59,7 @@ import functools
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -131,6 +134,8 @@ class FaceFlow:
         sqrt(rho / P).
     floor : float
         eps.
+    dmu_df : ndarray or None
+        d mu / d f_face at fixed I (mixture rheology), None for a composition-independent law.
     """
 
     gammadot: np.ndarray
@@ -141,6 +146,7 @@ class FaceFlow:
     rate_scale: np.ndarray
     root_density_over_pressure: np.ndarray
     floor: float
+    dmu_df: Any = None
 
     @property
     def stress(self) -> np.ndarray:
@@ -177,6 +183,16 @@ class FaceFlow:
         """d (mu P) / d d_mix."""
         return self.pressure * self.dmu * self.magnitude * self.root_density_over_pressure
 
+    @property
+    def stress_per_composition(self) -> np.ndarray:
+        """d tau / d f_face at fixed gammadot and d_mix (mixture rheology: mu_s(f), I0(f))."""
+        return self.pressure * self.dmu_df * self.gammadot / self.magnitude
+
+    @property
+    def friction_stress_per_composition(self) -> np.ndarray:
+        """d (mu P) / d f_face at fixed gammadot and d_mix."""
+        return self.pressure * self.dmu_df
+
 
 @dataclass(frozen=True)
 class LayerMomentum:
@@ -198,6 +214,13 @@ class LayerMomentum:
         Regularisation eps of the shear rate, sqrt(g/d).
     slip_length : float
         Navier slip length at the base in d (0: no slip).
+    mixture : MixtureRheology, optional
+        Composition-dependent rheology (:mod:`.mixture_rheology`): mu_s(f_face) and I0(f_face) at
+        every stress face (f_face interpolated as d_mix, :meth:`face_diameter`), and the basal slip
+        u_b(f_0) of the lowest cell as a Navier slip length l(f_0) = u_b(f_0) / gammadot_b(f_0)
+        added to ``slip_length`` (:meth:`mixture_slip`): the base slips only as it shears, from 0
+        at rest to u_b(f_0) in the steady flow. The methods then need the cell composition ``f``
+        besides ``d_mix``. Requires a steady flowing angle for both monodisperse laws.
     """
 
     angle: float
@@ -207,6 +230,7 @@ class LayerMomentum:
     cells: int
     floor: float = 1e-4
     slip_length: float = 0.0
+    mixture: Any = None
 
     def __post_init__(self):
         for name, low in (("height", 0.0), ("phi", 0.0), ("floor", 0.0)):
@@ -216,6 +240,8 @@ class LayerMomentum:
             raise ValueError(f"momentum: cells must be >= 2, got {self.cells}")
         if self.slip_length < 0:
             raise ValueError(f"momentum: slip_length must be >= 0, got {self.slip_length}")
+        if self.mixture is not None:
+            self.mixture.inertial_number(math.tan(self.angle), 0.0)  # refuse a non-flowing angle now
 
     @property
     def dy(self) -> float:
@@ -250,70 +276,98 @@ class LayerMomentum:
         d = np.broadcast_to(np.asarray(d_mix, dtype=float), (self.cells,))
         return np.concatenate(([d[0]], 0.5 * (d[1:] + d[:-1])))
 
-    def shear_rate(self, u: np.ndarray) -> np.ndarray:
+    def mixture_slip(self, d_mix, f) -> tuple[float, float, float]:
+        """Slip length of the mixture's basal slip: (l(f_0), dl / df_0, dl / dd_mix_0); zeros without it."""
+        if self.mixture is None:
+            return 0.0, 0.0, 0.0
+        return self.mixture.slip_length(math.tan(self.angle), self._face_composition(f)[0],
+                                        float(np.sqrt(self.pressure[0] / RHO)), self.face_diameter(d_mix)[0])
+
+    def spacing(self, d_mix=1.0, f=None) -> np.ndarray:
+        """:attr:`face_spacing` with the mixture's slip length added at the base."""
+        if self.mixture is None:
+            return self.face_spacing
+        spacing = self.face_spacing.copy()
+        spacing[0] += self.mixture_slip(d_mix, f)[0]
+        return spacing
+
+    def _face_composition(self, f) -> np.ndarray:
+        if f is None:
+            raise ValueError("momentum: the mixture rheology needs the cell composition f")
+        return self.face_diameter(f)  # the same face interpolation as d_mix
+
+    def shear_rate(self, u: np.ndarray, d_mix=1.0, f=None) -> np.ndarray:
         """Shear rate du/dy at :attr:`y_faces` (base from the slip law)."""
-        return np.diff(u, prepend=0.0) / self.face_spacing
+        return np.diff(u, prepend=0.0) / self.spacing(d_mix, f)
 
-    def faces(self, u: np.ndarray, d_mix=1.0) -> "FaceFlow":
-        """The regularised rheology at :attr:`y_faces` for velocities ``u`` and diameters ``d_mix``."""
-        return self._faces_at(self.shear_rate(u), d_mix)
+    def faces(self, u: np.ndarray, d_mix=1.0, f=None) -> "FaceFlow":
+        """The regularised rheology at :attr:`y_faces` for velocities ``u``, diameters ``d_mix``
+        (and compositions ``f``, used only by the mixture rheology)."""
+        return self._faces_at(self.shear_rate(u, d_mix, f), d_mix, f)
 
-    def _faces_at(self, gd: np.ndarray, d_mix) -> "FaceFlow":
+    def _faces_at(self, gd: np.ndarray, d_mix, f=None) -> "FaceFlow":
         mag = np.sqrt(gd**2 + self.floor**2)
         root = self._root_density_over_pressure
         scale = self.face_diameter(d_mix) * root
         inertial = mag * scale
+        rheology, dmu_df = self.rheology, None
+        if self.mixture is not None:
+            f_face = self._face_composition(f)
+            rheology, dmu_df = self.mixture.at(f_face), self.mixture.friction_per_composition(inertial, f_face)
         return FaceFlow(
-            gd, mag, self.rheology.mu(inertial), dmu_dI(self.rheology, inertial),
-            self.pressure, scale, root, self.floor,
+            gd, mag, rheology.mu(inertial), dmu_dI(rheology, inertial),
+            self.pressure, scale, root, self.floor, dmu_df,
         )
 
     @functools.cached_property
     def _root_density_over_pressure(self) -> np.ndarray:
         return np.sqrt(RHO / self.pressure)
 
-    def stress(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
+    def stress(self, u: np.ndarray, d_mix=1.0, f=None) -> np.ndarray:
         """Shear stress tau at :attr:`y_faces`, m g / d^2."""
-        return self.faces(u, d_mix).stress
+        return self.faces(u, d_mix, f).stress
 
-    def acceleration(self, u: np.ndarray, d_mix=1.0) -> np.ndarray:
+    def acceleration(self, u: np.ndarray, d_mix=1.0, f=None) -> np.ndarray:
         """du/dt in every cell for velocities ``u`` and mean diameters ``d_mix`` (cells or scalar)."""
-        tau = np.append(self.stress(u, d_mix), 0.0)
+        tau = np.append(self.stress(u, d_mix, f), 0.0)
         return math.sin(self.angle) + np.diff(tau) / (self.phi * RHO * self.dy)
 
-    def jacobian(self, u: np.ndarray, d_mix=1.0) -> sp.csc_matrix:
+    def jacobian(self, u: np.ndarray, d_mix=1.0, f=None) -> sp.csc_matrix:
         """d acceleration / d u, a tridiagonal sparse matrix."""
-        g = self.faces(u, d_mix).tangent / (self.phi * RHO * self.dy * self.face_spacing)
+        g = self.faces(u, d_mix, f).tangent / (self.phi * RHO * self.dy * self.spacing(d_mix, f))
         upper = np.append(g[1:], 0.0)  # face k + 1 of cell k
         return sp.diags([g[1:], -upper - g, g[1:]], [-1, 0, 1], format="csc")
 
-    def steady_velocity(self, d_mix=1.0) -> np.ndarray:
-        """The discrete steady solution for cell diameters ``d_mix``.
+    def steady_velocity(self, d_mix=1.0, f=None) -> np.ndarray:
+        """The discrete steady solution for cell diameters ``d_mix`` (and compositions ``f``).
 
         The steady stress at every face is exactly phi rho g sin(theta) (H - y), so the face
         shear rates solve tau(gammadot) = tan(theta) P face by face: Newton's method (tau is
         increasing) from the unregularised Bagnold rate I sqrt(P / rho) / d_mix. Requires a steady
         flowing angle.
         """
-        inertial = steady_inertial_number(self.rheology, self.angle)
+        if self.mixture is None:
+            inertial = steady_inertial_number(self.rheology, self.angle)
+        else:
+            inertial = self.mixture.inertial_number(math.tan(self.angle), self._face_composition(f))[0]
         gd = inertial * np.sqrt(self.pressure / RHO) / self.face_diameter(d_mix)
         target = math.tan(self.angle) * self.pressure
         for _ in range(50):
-            faces = self._faces_at(gd, d_mix)
+            faces = self._faces_at(gd, d_mix, f)
             miss = faces.stress - target
             gd = gd - miss / faces.tangent
             if np.max(np.abs(miss) / target) < 1e-13:
                 break
-        return np.cumsum(gd * self.face_spacing)
+        return np.cumsum(gd * self.spacing(d_mix, f))
 
-    def relaxation_rate(self, d_mix=1.0) -> float:
+    def relaxation_rate(self, d_mix=1.0, f=None) -> float:
         """Slowest decay rate of small perturbations of the steady flow, on this grid.
 
         The smallest eigenvalue of -J (J = :meth:`jacobian` at :meth:`steady_velocity`, symmetric
         tridiagonal); it includes the slip length and a varying d_mix, and converges to
         :func:`relaxation_rate` for no slip and uniform d_mix.
         """
-        jac = self.jacobian(self.steady_velocity(d_mix), d_mix)
+        jac = self.jacobian(self.steady_velocity(d_mix, f), d_mix, f)
         bands = np.vstack([np.append(0.0, jac.diagonal(1)), jac.diagonal()])
         top = self.cells - 1
         return float(-eigvals_banded(bands, select="i", select_range=(top, top))[0])
@@ -359,8 +413,8 @@ class MomentumRun:
     outcome: str
 
 
-def classify(model: LayerMomentum, u: np.ndarray, d_mix=1.0, rtol: float = 0.01) -> str:
-    """Say what a layer with velocity ``u`` (and cell diameters ``d_mix``) is doing.
+def classify(model: LayerMomentum, u: np.ndarray, d_mix=1.0, rtol: float = 0.01, f=None) -> str:
+    """Say what a layer with velocity ``u`` (cell diameters ``d_mix``, compositions ``f``) is doing.
 
     Returns
     -------
@@ -371,13 +425,13 @@ def classify(model: LayerMomentum, u: np.ndarray, d_mix=1.0, rtol: float = 0.01)
         or ``"decelerating"`` by the sign of the layer-mean acceleration (still relaxing towards
         the steady flow, or, outside the flowing range, without bound).
     """
-    if float(np.max(np.abs(model.shear_rate(u)))) < 10 * model.floor:
+    if float(np.max(np.abs(model.shear_rate(u, d_mix, f)))) < 10 * model.floor:
         return "stopped"
     if flow_regime(model.rheology, model.angle) == "flowing":
-        steady = model.steady_velocity(d_mix)
+        steady = model.steady_velocity(d_mix, f)
         if float(np.max(np.abs(u - steady))) <= rtol * float(np.max(np.abs(steady))):
             return "flowing"
-    return "accelerating" if float(np.mean(model.acceleration(u, d_mix))) > 0 else "decelerating"
+    return "accelerating" if float(np.mean(model.acceleration(u, d_mix, f))) > 0 else "decelerating"
 
 
 def integrate(
@@ -387,8 +441,9 @@ def integrate(
     d_mix=1.0,
     rtol: float = 1e-6,
     atol: float = 1e-8,
+    f=None,
 ) -> MomentumRun:
-    """Integrate the momentum balance at fixed ``d_mix`` from ``u0`` (default: rest).
+    """Integrate the momentum balance at fixed ``d_mix`` (and ``f``) from ``u0`` (default: rest).
 
     Parameters
     ----------
@@ -401,6 +456,8 @@ def integrate(
         Mean diameter per cell (constant in time here).
     rtol, atol : float
         Tolerances of the BDF integrator.
+    f : array_like, optional
+        Large fraction per cell (constant in time), for a mixture rheology.
 
     Returns
     -------
@@ -417,19 +474,19 @@ def integrate(
     # scipy's BDF computes nextafter(0, inf), a subnormal, for its minimum step at t = 0
     with np.errstate(under="ignore"):
         sol = solve_ivp(
-            lambda t, u: model.acceleration(u, d_mix),
+            lambda t, u: model.acceleration(u, d_mix, f),
             (times[0], times[-1]),
             u0,
             method="BDF",
             t_eval=times,
-            jac=lambda t, u: model.jacobian(u, d_mix),
+            jac=lambda t, u: model.jacobian(u, d_mix, f),
             rtol=rtol,
             atol=atol,
         )
     if not sol.success:
         raise RuntimeError(f"momentum integration failed at t = {sol.t[-1]:.6g}: {sol.message}")
     u = sol.y.T
-    return MomentumRun(times, u, classify(model, u[-1], d_mix))
+    return MomentumRun(times, u, classify(model, u[-1], d_mix, f=f))
 
 
 @functools.cache
