@@ -9,7 +9,9 @@ compare``):
 * ``transient``: the 1-D momentum balance from rest, coupled both ways;
 * ``quasi_steady+mixture`` (``--mixture``): the steady flow of the composition-dependent mu(I)
   and basal slip of :mod:`pysegregate.continuum.mixture_rheology`, measured in the given files of
-  the same size ratio (all starts pooled) with ``fit_mixture_rheology``;
+  the same size ratio (all starts pooled) with ``fit_mixture_rheology``, and
+  ``transient+mixture``: the transient momentum balance with that rheology (mu_s(f), I0(f) at each
+  face, the basal slip as a Navier slip length);
 * ``dem``: the DEM's own measured shear rate and shear stress (``momentum: dem``), and
   ``dem+dilation`` (``dilation: true``) with ``--dilation``.
 
@@ -31,9 +33,13 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
+
 from pysegregate import solve
 from pysegregate.analysis import apply_fit, calibrate, compare, model_scene
 from pysegregate.analysis.calibration import DEFAULT_TARGET
+from pysegregate.analysis.fields import Window, kinematic_fields
+from pysegregate.analysis.metrics import compare_kinematics
 from pysegregate.analysis.plots import kinematics_figure, save_figure
 from pysegregate.continuum.mixture_rheology import fit_mixture_rheology
 from pysegregate.io import read_netcdf
@@ -44,6 +50,7 @@ def kinematics_cases(path: Path, dilation: bool, mixture: dict | None) -> dict[s
     cases = {"quasi_steady": ({"model": "quasi_steady"}, None), "transient": ({"model": "transient"}, None)}
     if mixture is not None:
         cases["quasi_steady+mixture"] = ({"model": "quasi_steady"}, mixture)
+        cases["transient+mixture"] = ({"model": "transient"}, mixture)
     cases["dem"] = ({"model": "dem", "fields": str(path)}, None)
     if dilation:
         cases["dem+dilation"] = ({"model": "dem", "fields": str(path), "dilation": True}, None)
@@ -59,6 +66,16 @@ def scene_for(fields, momentum: dict, rheology: dict | None, cells: int) -> dict
     return scene
 
 
+START = 300.0
+"""End of the start-up window (sqrt(d/g)): the DEM's fast flow after an LNB start is over by then."""
+
+
+def peak_time(ds) -> float | None:
+    """Time of the largest bulk mean velocity U."""
+    kinematics = kinematic_fields(ds)
+    return float(kinematics["time"][int(np.argmax(kinematics["U"].values))]) if "U" in kinematics else None
+
+
 def metrics_row(fields, prediction) -> dict:
     """The numbers of the table for one prediction."""
     m = compare(fields, prediction)
@@ -69,6 +86,9 @@ def metrics_row(fields, prediction) -> dict:
         "rms_U": m["rms_U"],
         "U_dem_max": m["U"]["dem"]["max"] if m["U"] else None,
         "U_model_max": m["U"]["model"]["max"] if m["U"] else None,
+        "rms_U_start": compare_kinematics(fields, prediction, Window(t_max=START))["rms_U"],
+        "t_U_max_dem": peak_time(fields),
+        "t_U_max_model": peak_time(prediction),
         "t90_ratio": m["t90"]["ratio"],
     }
 
@@ -136,7 +156,8 @@ def study(paths: list[Path], args) -> list[dict]:
 
 def table(rows: list[dict]) -> str:
     """Markdown table of the rows."""
-    head = "| scene | kinematics | fit on | alpha0 | b | RMS y_com_L | RMS y_com_S | RMS f_L | RMS U | U max DEM / model | t90 ratio |"
+    head = ("| scene | kinematics | fit on | alpha0 | b | RMS y_com_L | RMS y_com_S | RMS f_L | RMS U | "
+            f"RMS U, t <= {START:g} | U max DEM / model | t of U max DEM / model | t90 ratio |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
     def num(v, fmt=".3g"):
@@ -149,8 +170,9 @@ def table(rows: list[dict]) -> str:
         lines.append(
             f"| {r['fields']} | {r['kinematics']} | {r['fit_on']} | {num(r.get('alpha0'))} | {num(r.get('b'))} | "
             f"{num(r['rms_y_com_L'], '.2f')} | {num(r['rms_y_com_S'], '.2f')} | {num(r['rms_f_L'], '.3f')} | "
-            f"{num(r['rms_U'], '.2f')} | {num(r['U_dem_max'], '.2f')} / {num(r['U_model_max'], '.2f')} | "
-            f"{num(r['t90_ratio'], '.2f')} |")
+            f"{num(r['rms_U'], '.2f')} | {num(r.get('rms_U_start'), '.2f')} | "
+            f"{num(r['U_dem_max'], '.2f')} / {num(r['U_model_max'], '.2f')} | "
+            f"{num(r.get('t_U_max_dem'), '.0f')} / {num(r.get('t_U_max_model'), '.0f')} | {num(r['t90_ratio'], '.2f')} |")
     return "\n".join(lines)
 
 
@@ -180,7 +202,7 @@ def main() -> None:
                         help=f"calibration target (default {DEFAULT_TARGET}, the package's)")
     parser.add_argument("--held-out", action="store_true", help="also predict each start with the other start's fit")
     parser.add_argument("--dilation", action="store_true", help="also run the dem kinematics with dilation")
-    parser.add_argument("--mixture", action="store_true", help="also the quasi-steady flow of the measured mixture rheology")
+    parser.add_argument("--mixture", action="store_true", help="also the quasi-steady and transient flows of the measured mixture rheology")
     parser.add_argument("--figures", type=Path, help="folder for one kinematics figure per scene")
     parser.add_argument("--json", type=Path, help="write the rows to this JSON file")
     parser.add_argument("--from-json", type=Path, help="only print the tables of rows written by --json")
