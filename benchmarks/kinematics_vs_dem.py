@@ -67,7 +67,7 @@ def scene_for(fields, momentum: dict, rheology: dict | None, cells: int) -> dict
 
 
 START = 300.0
-"""End of the start-up window (sqrt(d/g)): the DEM's fast flow after an LNB start is over by then."""
+"""End of the start-up window (sqrt(d/g)) of the second U metric: the fast flow after an LNB start."""
 
 
 def peak_time(ds) -> float | None:
