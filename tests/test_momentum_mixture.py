@@ -106,8 +106,7 @@ def test_coupled_jacobian_with_the_mixture_rheology_is_exact_and_conserves(rng):
 
 
 def test_transient_mixture_conserves_keeps_bounds_and_ends_on_its_steady_flow():
-    sc = scene(MIXTURE_KEYS, cells=30,
-               t_end=3000.0)
+    sc = scene(MIXTURE_KEYS, cells=30, t_end=3000.0)
     ds = solve(sc)
     f = ds.f_L.values
     assert np.all(f >= 0.0) and np.all(f <= 1.0)
