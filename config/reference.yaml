@@ -54,10 +54,15 @@ sweep:
     seeds: [1, 2, 3]
     scene: *fast
   - size_ratios: [1.5]
-    initial: [lnb, snb]
+    initial: [lnb]
     f_large: [0.5]
     angles_deg: [25.0]
     scene: &medium {dem: {run_time: 2000.0}}
+  - size_ratios: [1.5]
+    initial: [snb]
+    f_large: [0.5]
+    angles_deg: [25.0]
+    scene: {dem: {run_time: 3000.0}}   # at 2000 not steady: y_com_L fell by 0.13 d between the last two quarters
   - size_ratios: [1.5]
     initial: [mixed]
     f_large: [0.5]
