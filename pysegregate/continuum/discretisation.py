@@ -33,6 +33,8 @@ is exact (penta-diagonal) in the layout of :func:`scipy.linalg.solve_banded` wit
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from pysegregate.continuum.flow import FlowState
@@ -53,16 +55,20 @@ BOUND_TOL = 1e-12
 def wall_slope(wall: float, inner: float):
     """Limited slope of a wall cell towards the interior, and its derivatives (d/d wall, d/d inner).
 
-    sigma = b d / (|b| + d), b = f_inner - f_wall, d = room^2 / (room + WALL_ROOM) with room the
-    distance of f_wall to the bound on the wall side (f_wall if b > 0, the profile falling
-    towards the wall; 1 - f_wall otherwise): about half the harmonic mean of the one-sided
-    difference and the room left before the bound (the squeeze by WALL_ROOM takes the slope to
-    zero faster within round-off-and-tolerance noise of a bound).
-    sigma = b (1 - |b| / d + ...) is the one-sided difference to O(dy^2), so the wall cells are
-    second order like the inner ones; |sigma| <= min(|b|, d), so the wall cell's face values stay
-    between its neighbour and the bound, and a wall cell at 0 or 1 has zero slope. sigma is C^1
-    (also at b = 0, where d switches) with derivatives of magnitude <= 1, so it stays Newton-
-    friendly where round-off noise sits next to a bound (a clipped extrapolation does not).
+    sigma = b d / sqrt(b^2 + d^2), b = f_inner - f_wall, d = room^2 / (room + WALL_ROOM) with room
+    the distance of f_wall to the bound on the wall side (f_wall if b > 0, the profile falling
+    towards the wall; 1 - f_wall otherwise): a smooth minimum of the one-sided difference and the
+    room left before the bound (the squeeze by WALL_ROOM takes the slope to zero faster within
+    round-off-and-tolerance noise of a bound).
+    sigma = b (1 - b^2 / (2 d^2) + ...) is the one-sided difference to O(dy^2), so the wall cells
+    are second order like the inner ones; |sigma| <= min(|b|, d), so the wall cell's face values
+    stay between its neighbour and the bound, and a wall cell at 0 or 1 has zero slope. sigma is
+    C^1 (also at b = 0, where d switches) with d sigma / db = (d / T)^3 and d sigma / dd =
+    (b / T)^3, T = sqrt(b^2 + d^2), both of magnitude <= 1, so it stays Newton-friendly where
+    round-off noise sits next to a bound (a clipped extrapolation does not). The earlier
+    b d / (|b| + d) squeezed the slope too early: in the base boundary layer of a mixed start
+    (constant model, Pe = 100, 200 cells, t = 0.05) it cut the slope by 28 % and left an error
+    of 3.0e-3 in the wall cell, against 9e-4 in any cell with this form (docs/numerics.md).
     Plain scalar arithmetic (the compiled path jit-compiles this very function).
     """
     b = inner - wall
@@ -72,12 +78,12 @@ def wall_slope(wall: float, inner: float):
         return 0.0, 0.0, 0.0
     d = room * room / (room + WALL_ROOM)
     dd_dwall = (1.0 if falling else -1.0) * room * (room + 2.0 * WALL_ROOM) / (room + WALL_ROOM) ** 2
-    total = abs(b) + d
+    total = math.hypot(b, d)  # no under- or overflow of b^2 + d^2
     if total == 0.0:
         return 0.0, 0.0, 0.0
-    ds_db = (d / total) ** 2
-    ds_dd = (b / total) * (abs(b) / total)
-    return b * d / total, ds_dd * dd_dwall - ds_db, ds_db
+    ds_db = (d / total) ** 3
+    ds_dd = (b / total) ** 3
+    return b * (d / total), ds_dd * dd_dwall - ds_db, ds_db
 
 
 def wall_damping(w: float, dw: float, d: float, dd: float, dy: float):
