@@ -147,8 +147,31 @@ def test_wall_cells_are_second_order_in_the_max_norm():
             np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600)).max()
             for k, t in enumerate(times)
         ))
-    assert errors[-1] <= 1e-3, errors
-    assert orders(errors)[0] > 1.9, errors
+    # the wall slope b d / (|b| + d) gave 2.9e-3 and 9.4e-4 (docs/numerics.md)
+    assert errors[-1] <= 7e-4, errors
+    assert orders(errors)[0] > 2.0, errors
+
+
+def test_wall_cells_in_a_steep_boundary_layer():
+    # Pe = 100, 200 cells (cell Peclet 0.5), mixed start: at t = 0.05 the base layer falls from
+    # f_L = 0.57 to 0.20 over the first five cells. The wall slope b d / (|b| + d) cut the wall
+    # cell's slope by 28 % there, an error of 3.0e-3 in the wall cell; b d / hypot(b, d): 9.3e-4,
+    # in an inner cell.
+    pe, cells, times = 100.0, 200, [0.05, 0.1]
+    scene = {
+        "mixture": {"size_ratio": 1.5, "f_large": 0.7, "initial": "mixed"},
+        "flow": {"height": 1.0},
+        "segregation": {"model": "constant", "q": 1.0},
+        "diffusion": {"model": "constant", "D": 1.0 / pe},
+        "continuum": {"cells": cells, "rtol": 1e-7, "atol": 1e-9, "t_end": 0.1, "output_times": times},
+    }
+    f = solve(scene).f_L.values
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    errors = np.array([np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600))
+                       for k, t in enumerate(times)])
+    assert f.min() >= 0.0 and f.max() <= 1.0
+    assert errors.max() <= 1e-3, errors.max(axis=1)
+    assert errors[:, [0, -1]].max() <= 7e-4, errors[:, [0, -1]]  # the wall cells: 3.0e-3 before
 
 
 def test_zero_diffusion_limit_approaches_the_shock_solution():
