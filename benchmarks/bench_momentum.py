@@ -1,8 +1,8 @@
 """Benchmark: cost of the coupled transient-momentum model against the quasi-steady model.
 
 Both models solve the same scene on the same grid with the same tolerances and outputs
-(defaults: r = 1.5, f_L = 0.5, LNB, 25 deg, H = 30, placeholder closures, 200 cells, t = 0 ..
-20000 with 101 outputs). Timings are medians of repeats of ``pysegregate.continuum.solve.solve``;
+(defaults: r = 1.5, f_L = 0.5, LNB, 25 deg, H = 30, placeholder closures, 200 cells, rtol 1e-4,
+t = 0 .. 20000 with 101 outputs). Timings are medians of repeats of ``pysegregate.continuum.solve.solve``;
 the report gives the ratio, the step and Jacobian counts, and the differences between the models
 (max |y_com_L| difference / H, max |f_L| difference). ``--factor`` multiplies alpha0 and b
 (same steady state, segregation ``factor`` times faster). Run:
@@ -56,7 +56,8 @@ def main() -> None:
           f"t_u = {scales['t_u']:.3g}, t_seg = {scales['t_seg']:.3g}, R = {scales['ratio']:.3g}")
     for name, (t, ds) in results.items():
         print(f"{name:13s}: {1e3 * t:9.1f} ms  steps = {ds.attrs['steps']}, "
-              f"jacobians = {ds.attrs['jacobian_evaluations']}, rhs = {ds.attrs['rhs_evaluations']}")
+              f"Newton failures = {ds.attrs['newton_failures']}, jacobians = {ds.attrs['jacobian_evaluations']}, "
+              f"rhs = {ds.attrs['rhs_evaluations']}")
     print(f"cost ratio transient / quasi-steady: {t_tr / t_qs:.2f}")
     dy = float(np.abs(tr.y_com_L - qs.y_com_L).max()) / base["flow"]["height"]
     df = float(np.abs(tr.f_L - qs.f_L).max())
