@@ -197,3 +197,12 @@ def test_transient_run_stops_at_steady_state():
     ds = solve(sc)
     assert "steady_time" in ds.attrs and ds.time[-1] < sc["continuum"]["t_end"]
     assert ds.attrs["momentum_outcome"] == "flowing"
+
+
+def test_newton_converges_at_400_cells():
+    # with R(y1) re-evaluated at each accepted state (the Newton error of the stiff velocity
+    # modes times h lambda) the predictors sheared some faces backwards and Newton failed at
+    # 174 of 316 steps; with the BDF2 stage derivative at 7 of 179 (docs/momentum.md)
+    ds = solve(scene(cells=400, t_end=300.0, n_out=3))
+    assert ds.attrs["newton_failures"] <= 0.1 * ds.attrs["steps"], (ds.attrs["newton_failures"], ds.attrs["steps"])
+    np.testing.assert_allclose(ds.f_L.mean("y"), 0.5, rtol=0, atol=1e-12)

@@ -96,6 +96,9 @@ class CoupledSystem:
     """
 
     bands = (4, 4)
+    # the velocity rows are stiff (h lambda ~ 1e4-1e5): R(y_1) would turn the stage's Newton error
+    # into backward-sheared faces in the next predictor (timestep.integrate)
+    reuse_stage_derivative = True
 
     def __init__(self, operator: SegregationOperator, momentum: LayerMomentum, size_ratio: float):
         if operator.grid.cells != momentum.cells or not math.isclose(operator.grid.height, momentum.height):

@@ -325,7 +325,9 @@ def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None, *
     ----------
     system : object
         Provides ``rhs(y)``, ``jacobian(y)`` (banded), ``bands = (lower, upper)`` and
-        ``check(y) -> bool``.
+        ``check(y) -> bool``; optionally ``reuse_stage_derivative = True``: start each step from
+        the BDF2 stage's derivative z_1 instead of re-evaluating R(y_1) (for very stiff systems,
+        where R(y_1) multiplies the stiff modes' Newton error by h lambda; it conserves as well).
     y0 : ndarray
         State at t = 0 (must pass ``check``).
     output_times : sequence of float
@@ -451,8 +453,11 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         previous = step_curvature(y, y1, z1, h)
         y = y1
         stats["steps"] += 1
-        z0 = system.rhs(y)
-        stats["rhs_evaluations"] += 1
+        if getattr(system, "reuse_stage_derivative", False):
+            z0 = z1  # the BDF2 stage's derivative: R(y1) would amplify the stiff modes' Newton error
+        else:
+            z0 = system.rhs(y)
+            stats["rhs_evaluations"] += 1
         # keep the Jacobian while each stage converges at its first update
         fresh = False
         if stats["newton_iterations"] - iterations > 2:
