@@ -14,6 +14,9 @@
 #      0.6 to 1.4 h at 75 % parallel efficiency (not measured at 16). On this machine, shared and
 #      loaded, the wall time was 3x longer.
 #      The reduce, calibrate and solve jobs add minutes.
+#   measured at full size (r = 1.25, mixed, 10379 atoms, 100 sqrt(d/g) of flow after 45 of settling,
+#   docs/reference-data.md): 5.9e6 atom-steps per CPU second on the shared machine, i.e. about
+#   20 h for its 4000 sqrt(d/g) on one core.
 #   disk: ~800 dump frames x ~10^4 grains with stresses, about 1 to 1.5 GB per scene.
 # r = 1.25 segregates slowly: if y_com_L has not levelled off by t = 4000, raise dem.run_time:
 # each DEM run continues from its newest checkpoint (the trajectory is the one a longer run made in
