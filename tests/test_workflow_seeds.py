@@ -58,13 +58,19 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     config = valid(read_config("reference.yaml"))
     scenes = build_scenes(config)
     shared = config["scene"]["dem"]
-    run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
-    # r = 1.25 segregates slowest and runs longest
-    slow = {run_time[sid] for sid in scenes if sid.startswith("r1.25_")}
-    assert len(slow) == 1 and slow.pop() > max(t for sid, t in run_time.items() if not sid.startswith("r1.25_"))
     for scene in scenes.values():
-        assert {k: v for k, v in scene["dem"].items() if k != "run_time"} == shared
+        dem = scene["dem"]
+        # a block sets run_time and perhaps contact.model; the other keys, kn included, are shared
+        assert {k: v for k, v in dem.items() if k not in ("run_time", "contact")} == {
+            k: v for k, v in shared.items() if k != "contact"}
+        assert {k: v for k, v in dem["contact"].items() if k != "model"} == shared["contact"]
         assert scene["flow"]["height"] == config["scene"]["flow"]["height"]
+    run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
+    # r = 1.25 from LNB segregates slowest and runs longest
+    assert run_time["r1.25_fL0.5_lnb_th25"] == max(run_time.values()) > run_time["r2_fL0.5_lnb_th25"]
+    # the three scenes that ran first keep their contact model; the others take the default
+    granular = {sid for sid, scene in scenes.items() if scene["dem"]["contact"].get("model") == "granular"}
+    assert granular == {"r1.25_fL0.5_lnb_th25", "r1.25_fL0.5_snb_th25", "r1.25_fL0.75_lnb_th25"}
 
 
 @pytest.mark.parametrize("seeds, words", [([0, 1], "0 is less than the minimum of 1"), ([1, 1], "non-unique"),
