@@ -38,3 +38,19 @@ def assert_physical(ds, f_large):
     np.testing.assert_allclose(
         f_large * ds.y_com_L.values + (1 - f_large) * ds.y_com_S.values, H / 2, rtol=1e-12
     )
+
+
+def assert_exact_conservative_jacobian(system, y):
+    """Check a coupled system's (9, n) banded Jacobian at ``y`` against central differences and
+    its f rows for zero column sums (Newton updates conserve the large species); return it dense."""
+    ab = system.jacobian(y)
+    n = y.size
+    dense = np.zeros((n, n))
+    for j in range(n):
+        for i in range(max(0, j - 4), min(n, j + 5)):
+            dense[i, j] = ab[4 + i - j, j]
+    step = 1e-6
+    fd = np.column_stack([(system.rhs(y + step * e) - system.rhs(y - step * e)) / (2 * step) for e in np.eye(n)])
+    np.testing.assert_allclose(dense, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    np.testing.assert_allclose(dense[0::2].sum(axis=0), 0.0, atol=1e-12 * np.abs(dense).max())
+    return dense

@@ -124,6 +124,17 @@ def test_cole_hopf_transients(initial, tolerance, min_order):
     assert orders(errors)[0] > min_order, errors
 
 
+def unit_mixed_scene(pe, cells, times):
+    """Constant model q = 1, H = 1, D = 1 / pe from a mixed start at f_L = 0.7, tight tolerances."""
+    return {
+        "mixture": {"size_ratio": 1.5, "f_large": 0.7, "initial": "mixed"},
+        "flow": {"height": 1.0},
+        "segregation": {"model": "constant", "q": 1.0},
+        "diffusion": {"model": "constant", "D": 1.0 / pe},
+        "continuum": {"cells": cells, "rtol": 1e-7, "atol": 1e-9, "t_end": times[-1], "output_times": times},
+    }
+
+
 def test_wall_cells_are_second_order_in_the_max_norm():
     # constant model q = 1, H = 1, D = 1 / 60 (Pe = 60), mixed start at f_L = 0.7: the boundary
     # layers at the base and the surface are a few cells thick at t = 0.05. With a zero slope in
@@ -131,14 +142,7 @@ def test_wall_cells_are_second_order_in_the_max_norm():
     pe, times = 60.0, [0.05, 0.1, 0.25, 1.0]
     errors = []
     for cells in (100, 200):
-        scene = {
-            "mixture": {"size_ratio": 1.5, "f_large": 0.7, "initial": "mixed"},
-            "flow": {"height": 1.0},
-            "segregation": {"model": "constant", "q": 1.0},
-            "diffusion": {"model": "constant", "D": 1.0 / pe},
-            "continuum": {"cells": cells, "rtol": 1e-7, "atol": 1e-9, "t_end": 1.0, "output_times": times},
-        }
-        ds = solve(scene)
+        ds = solve(unit_mixed_scene(pe, cells, times))
         f = ds.f_L.values
         assert f.min() >= 0.0 and f.max() <= 1.0
         np.testing.assert_allclose(f.mean(axis=1), 0.7, rtol=0, atol=1e-12)
@@ -158,14 +162,7 @@ def test_wall_cells_in_a_steep_boundary_layer():
     # cell's slope by 28 % there, an error of 3.0e-3 in the wall cell; b d / hypot(b, d): 9.3e-4,
     # in an inner cell.
     pe, cells, times = 100.0, 200, [0.05, 0.1]
-    scene = {
-        "mixture": {"size_ratio": 1.5, "f_large": 0.7, "initial": "mixed"},
-        "flow": {"height": 1.0},
-        "segregation": {"model": "constant", "q": 1.0},
-        "diffusion": {"model": "constant", "D": 1.0 / pe},
-        "continuum": {"cells": cells, "rtol": 1e-7, "atol": 1e-9, "t_end": 0.1, "output_times": times},
-    }
-    f = solve(scene).f_L.values
+    f = solve(unit_mixed_scene(pe, cells, times)).f_L.values
     edges = np.linspace(0.0, 1.0, cells + 1)
     errors = np.array([np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600))
                        for k, t in enumerate(times)])

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from _continuum_cases import assert_exact_conservative_jacobian
 from pysegregate.continuum.closures import JopRheology
 from pysegregate.continuum.coupled import AUTO_SLOPE, build_coupled, choose_model, time_scales
 from pysegregate.continuum.model import Model
@@ -42,17 +43,7 @@ def test_coupled_jacobian_is_exact_and_conserves(rng):
     f = 0.1 + 0.8 * rng.random(10)
     u = np.cumsum(rng.random(10))
     y = system.join(f, u)
-    ab = system.jacobian(y)
-    n = y.size
-    dense = np.zeros((n, n))
-    for j in range(n):
-        for i in range(max(0, j - 4), min(n, j + 5)):
-            dense[i, j] = ab[4 + i - j, j]
-    step = 1e-6
-    fd = np.column_stack([(system.rhs(y + step * e) - system.rhs(y - step * e)) / (2 * step) for e in np.eye(n)])
-    np.testing.assert_allclose(dense, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
-    # the f rows of every column sum to zero: Newton updates conserve the large species
-    np.testing.assert_allclose(dense[0::2].sum(axis=0), 0.0, atol=1e-12 * np.abs(dense).max())
+    assert_exact_conservative_jacobian(system, y)
 
 
 def test_transient_tends_to_quasi_steady_as_relaxation_gets_faster():

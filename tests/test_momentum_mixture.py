@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from _continuum_cases import assert_exact_conservative_jacobian
 from pysegregate.continuum.closures import JopRheology
 from pysegregate.continuum.coupled import build_coupled
 from pysegregate.continuum.grid import Grid
@@ -90,19 +91,10 @@ def test_coupled_jacobian_with_the_mixture_rheology_is_exact_and_conserves(rng):
     f = 0.1 + 0.8 * rng.random(10)
     u = np.cumsum(rng.random(10))
     y = system.join(f, u)
-    ab = system.jacobian(y)
-    n = y.size
-    dense = np.zeros((n, n))
-    for j in range(n):
-        for i in range(max(0, j - 4), min(n, j + 5)):
-            dense[i, j] = ab[4 + i - j, j]
-    step = 1e-6
-    fd = np.column_stack([(system.rhs(y + step * e) - system.rhs(y - step * e)) / (2 * step) for e in np.eye(n)])
-    np.testing.assert_allclose(dense, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    dense = assert_exact_conservative_jacobian(system, y)
     # the new terms are there: d(du_0/dt)/df_0 differs from the composition-independent law's
     plain, _ = build_coupled(Model.from_scene(scene(cells=10)))
     assert abs(dense[1, 0] - plain.jacobian(y)[4 + 1, 0]) > 0.1 * abs(dense[1, 0])
-    np.testing.assert_allclose(dense[0::2].sum(axis=0), 0.0, atol=1e-12 * np.abs(dense).max())
 
 
 def test_transient_mixture_conserves_keeps_bounds_and_ends_on_its_steady_flow():
