@@ -10,9 +10,12 @@ metrics of ``pysegregate compare``: RMS of y_com_L and y_com_S over time, RMS of
 profile, and the t90 of the DEM and the model and their ratio (model / DEM). A fit the data
 cannot determine is a row with its error message.
 
-A kinematics option is one more entry in ``KINEMATICS``: a label and a function of the fields
-path returning the scene's ``momentum`` section; the DEM's own kinematics (``{"model": "dem",
-"fields": str(path)}``) join the list when the package offers ``momentum: dem``.
+The kinematics (``KINEMATICS``): ``quasi_steady`` (the paper's), ``transient`` (the momentum
+balance from rest), ``transient+mixture`` (the same with the composition-dependent mu(I) and basal
+slip measured in the given files of each size ratio, all starts pooled, by
+``kinematics_vs_dem.mixture_rheologies``) and ``dem`` (the DEM's own shear rate and stresses of
+the scene predicted). One more option is one more entry: a label and a function of the fields path
+and the measured mixture rheology returning the sections it fixes (``momentum``, ``rheology``).
 
 Usage::
 
@@ -39,6 +42,8 @@ from pysegregate.analysis.fields import scene_of
 from pysegregate.io import read_netcdf
 from pysegregate.scene import section_schema
 
+from kinematics_vs_dem import mixture_rheologies  # the same measurement as the kinematics study
+
 CLOSURES: dict[str, dict] = {
     "particle_force": {"model": "particle_force"},
     "linear_shear": {"model": "linear_shear"},
@@ -46,13 +51,15 @@ CLOSURES: dict[str, dict] = {
 }
 """Segregation sections compared (start values: the schema defaults)."""
 
-KINEMATICS: dict[str, Callable[[Path], dict]] = {
-    "quasi_steady": lambda path: {"model": "quasi_steady"},
-    "transient": lambda path: {"model": "transient"},
+KINEMATICS: dict[str, Callable[[Path, dict | None], dict]] = {
+    "quasi_steady": lambda path, mixture: {"momentum": {"model": "quasi_steady"}},
+    "transient": lambda path, mixture: {"momentum": {"model": "transient"}},
+    "transient+mixture": lambda path, mixture: {"momentum": {"model": "transient"}, "rheology": mixture},
 }
-"""Label -> momentum section for a fields file."""
+"""Label -> sections (``momentum``, and ``rheology`` where the kinematics fixes it) for a fields
+file and the mixture rheology measured at its size ratio."""
 if "dem" in section_schema("momentum")["x-models"]:  # the DEM's own kinematics, where the package has them
-    KINEMATICS["dem"] = lambda path: {"model": "dem", "fields": str(path)}
+    KINEMATICS["dem"] = lambda path, mixture: {"momentum": {"model": "dem", "fields": str(path)}}
 
 TARGETS = ("f_L", "y_com", "both")
 COLUMNS = ("size_ratio", "fit_on", "predicts", "closure", "kinematics", "target", "parameters", "rms_y_com_L",
@@ -76,17 +83,21 @@ def _metrics(fields, prediction) -> dict:
 
 
 def fit_and_predict(train: Path, tests: list[Path], closure: str, kinematics: str, target: str,
-                    cells: int) -> list[dict]:
-    """Calibrate on ``train`` and compare with it and with each of ``tests``: one row per comparison."""
+                    cells: int, mixture: dict | None = None) -> list[dict]:
+    """Calibrate on ``train`` and compare with it and with each of ``tests``: one row per comparison.
+
+    ``mixture`` is the rheology section measured at the files' size ratio (kinematics that use it).
+    """
     fields = read_netcdf(train)
-    momentum = KINEMATICS[kinematics]
+    flow = KINEMATICS[kinematics]
+    fixed = flow(train, mixture)
     sections = {"segregation": dict(CLOSURES[closure]), "diffusion": {"model": "shear_rate"},
-                "momentum": momentum(train), "continuum": {"cells": cells}}
+                **fixed, "continuum": {"cells": cells}}
     base = {"size_ratio": _key(fields)[0], "fit_on": _start(fields), "closure": closure,
             "kinematics": kinematics, "target": target}
     start = time.perf_counter()
     try:
-        fit = calibrate([fields], sections, target=target)
+        fit = calibrate([fields], sections, target=target, rheology_from_dem="rheology" not in fixed)
     except (IdentifiabilityError, RuntimeError, ValueError) as err:
         return [{**base, "predicts": _start(fields), "error": str(err).splitlines()[0][:200],
                  "seconds": round(time.perf_counter() - start, 1)}]
@@ -94,7 +105,7 @@ def fit_and_predict(train: Path, tests: list[Path], closure: str, kinematics: st
     rows = []
     for path in [train, *tests]:
         other = fields if path == train else read_netcdf(path)
-        closures = {**fit.closures, "momentum": momentum(path)}
+        closures = {**fit.closures, **flow(path, mixture)}
         try:
             metrics = _metrics(other, solve(model_scene(other, closures)))
         except (RuntimeError, ValueError) as err:
@@ -173,13 +184,17 @@ def main() -> None:
         out = args.output.open("w", newline="")
         writer = csv.DictWriter(out, fieldnames=COLUMNS)
         writer.writeheader()
-    for paths in by_key.values():
+    mixtures = {}
+    if any("mixture" in k for k in args.kinematics):
+        mixtures = mixture_rheologies({p: read_netcdf(p) for p in args.fields})
+    for (ratio, _), paths in by_key.items():
         for train in paths:
             tests = [p for p in paths if p != train]
             for target in args.targets:
                 for kinematics in args.kinematics:
                     for closure in args.closures:
-                        new = fit_and_predict(train, tests, closure, kinematics, target, args.cells)
+                        new = fit_and_predict(train, tests, closure, kinematics, target, args.cells,
+                                              mixtures.get(ratio))
                         for row in new:
                             print(" ".join(f"{k}={_fmt(row.get(k))}" for k in COLUMNS if k in row), flush=True)
                             if out:
