@@ -72,7 +72,9 @@ def _key(fields) -> tuple:
 
 
 def _start(fields) -> str:
-    return str(scene_of(fields)["mixture"]["initial"])
+    """The scene's composition and start, e.g. ``fL0.5_lnb``."""
+    mixture = scene_of(fields)["mixture"]
+    return f"fL{mixture['f_large']:g}_{mixture['initial']}"
 
 
 def _metrics(fields, prediction) -> dict:
