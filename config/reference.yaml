@@ -79,7 +79,7 @@ sweep:
     initial: [lnb]
     f_large: [0.25]
     angles_deg: [25.0]
-    scene: {dem: {run_time: 4000.0}}
+    scene: {dem: {run_time: 6000.0}}   # at 4000 not steady: y_com_L rose by 0.58 d between the last two quarters
 
 scene:
   flow: {height: 15.0}          # also the DEM's target layer height (dem.layer_height: null)
