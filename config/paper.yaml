@@ -12,7 +12,8 @@
 #      scene on one free core (r = 1.5, f_L = 0.5: 12 h), about 4.4 to 11 h on 2 free ranks (2
 #      ranks were 1.5x faster than 1 on the idle machine); on the slurm profile's 16 ranks about
 #      0.6 to 1.4 h at 75 % parallel efficiency (not measured at 16). On this machine, shared and
-#      loaded, the wall time was 3x longer.
+#      loaded, the wall time was 3x longer; idle (LAMMPS loop rate 1.1e7 atom-steps/s serial,
+#      1.55e7 on 2 ranks at 8371 atoms) 5.1 to 12.5 h serial, 3.5 to 8.7 h on 2 ranks.
 #      The reduce, calibrate and solve jobs add minutes.
 #   measured at full size (r = 1.25, mixed, 10379 atoms, 100 sqrt(d/g) of flow after 45 of settling,
 #   docs/reference-data.md): 5.9e6 atom-steps per CPU second on the shared machine, i.e. about
