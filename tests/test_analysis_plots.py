@@ -8,6 +8,7 @@ from matplotlib.colors import to_rgba
 
 from _analysis_data import fields
 from pysegregate.analysis import com_figure, kinematics_figure, profile_figure, save_figure, summary_figure
+from pysegregate.analysis.plots import LINESTYLES
 from pysegregate.cli import main
 from pysegregate.io import write_netcdf
 
@@ -70,6 +71,19 @@ def test_com_figure_blue_large_green_small_with_several_models(data):
     assert r"\sqrt{d/g}" in ax.get_xlabel() and "/d" in ax.get_ylabel()
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "large, DEM" in labels and "small, transient" in labels
+
+
+def test_com_figure_draws_every_model_in_its_own_style_and_refuses_more_than_it_can_tell_apart(data):
+    dem, models = data
+    model = next(iter(models.values()))
+    five = {f"model {i}": model for i in range(5)}  # the kinematics study's five cases
+    ax = com_figure(dem, five).axes[0]
+    assert len(_curves(ax)) == 10
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert all(f"large, model {i}" in labels and f"small, model {i}" in labels for i in range(5))
+    assert len(set(map(str, LINESTYLES))) == len(LINESTYLES)
+    with pytest.raises(ValueError, match="7 models for one figure: at most 6"):
+        com_figure(dem, {f"model {i}": model for i in range(7)})
 
 
 def test_summary_figure_one_series_per_configuration():

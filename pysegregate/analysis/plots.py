@@ -27,17 +27,21 @@ from pysegregate.io import atomic_path
 __all__ = ["profile_figure", "com_figure", "kinematics_figure", "summary_figure", "save_figure", "metric_value"]
 
 LARGE, SMALL = "tab:blue", "tab:green"
-LINESTYLES = ("-", "--", ":", "-.")
+LINESTYLES = ("-", "--", ":", "-.", (0, (6, 2, 1, 2, 1, 2)), (0, (1, 4)))
+"""One line style per model of a figure: at most this many models."""
 MARKERS = {"lnb": "o", "snb": "s", "mixed": "^"}
 Y_LABEL = r"$y/d$"
 T_LABEL = r"$t/\sqrt{d/g}$"
 
 
 def _models(models: xr.Dataset | Mapping[str, xr.Dataset] | None) -> dict[str, xr.Dataset]:
+    """Label -> prediction; refuses more models than line styles (none is left out silently)."""
     if models is None:
         return {}
     if isinstance(models, xr.Dataset):
         return {"model": models}
+    if len(models) > len(LINESTYLES):
+        raise ValueError(f"{len(models)} models for one figure: at most {len(LINESTYLES)} (one line style each)")
     return dict(models)
 
 
