@@ -177,18 +177,17 @@ def main() -> None:
         rows = [row for path in args.summarise for row in csv.DictReader(path.open())]
         print(summary(rows))
         return
+    data = {path: read_netcdf(path) for path in args.fields}
     by_key: dict[tuple, list[Path]] = {}
-    for path in args.fields:
-        by_key.setdefault(_key(read_netcdf(path)), []).append(path)
+    for path, fields in data.items():
+        by_key.setdefault(_key(fields), []).append(path)
     rows: list[dict] = []
     out = None
     if args.output:
         out = args.output.open("w", newline="")
         writer = csv.DictWriter(out, fieldnames=COLUMNS)
         writer.writeheader()
-    mixtures = {}
-    if any("mixture" in k for k in args.kinematics):
-        mixtures = mixture_rheologies({p: read_netcdf(p) for p in args.fields})
+    mixtures = mixture_rheologies(data) if "transient+mixture" in args.kinematics else {}
     for (ratio, _), paths in by_key.items():
         for train in paths:
             tests = [p for p in paths if p != train]
