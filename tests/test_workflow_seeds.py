@@ -66,8 +66,11 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
         assert {k: v for k, v in dem["contact"].items() if k != "model"} == shared["contact"]
         assert scene["flow"]["height"] == config["scene"]["flow"]["height"]
     run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
-    # r = 1.25 from LNB segregates slowest and runs longest
-    assert run_time["r1.25_fL0.5_lnb_th25"] == max(run_time.values()) > run_time["r2_fL0.5_lnb_th25"]
+    # r = 1.25 from LNB segregates slowest and runs longest, at f_L = 0.25 longest of all (its few
+    # large grains cross the whole layer); r = 2 is the fastest
+    assert run_time["r1.25_fL0.25_lnb_th25"] == max(run_time.values())
+    assert run_time["r1.25_fL0.5_lnb_th25"] > run_time["r1.5_fL0.5_lnb_th25"] > run_time["r2_fL0.5_lnb_th25"]
+    assert run_time["r2_fL0.5_lnb_th25"] == min(run_time.values())
     # the three scenes that ran first keep their contact model; the others take the default
     granular = {sid for sid, scene in scenes.items() if scene["dem"]["contact"].get("model") == "granular"}
     assert granular == {"r1.25_fL0.5_lnb_th25", "r1.25_fL0.5_snb_th25", "r1.25_fL0.75_lnb_th25"}
