@@ -1,7 +1,7 @@
 """Physics of the shipped reference DEM data (data/, config/reference.yaml), scene by scene.
 
-Each test skips when its scene's file is not shipped (the campaign may be unfinished); it never
-fails for a missing file. Every shipped scene must be steady (pysegregate.data.steady_state),
+The campaign is complete: every scene of the config is shipped, and a missing file is a failure.
+Every scene must be steady (pysegregate.data.steady_state),
 segregated the right way, with a bulk solids fraction and an effective friction that a steady
 chute flow at 25 degrees must have; the three starts of a size ratio must reach the same steady
 state within the seed-to-seed noise measured on the mixed start's seeds.
@@ -33,11 +33,8 @@ PHI_RANGE = (0.54, 0.62)
 MU_TOLERANCE = 0.03
 
 
-def shipped(sid):
-    try:
-        return data.load(sid)
-    except KeyError:
-        pytest.skip(f"{sid} is not shipped yet (reference campaign unfinished)")
+def test_every_scene_of_the_campaign_is_shipped():
+    assert sorted(data.available()) == sorted(SCENES)
 
 
 def last_quarter(ds):
@@ -46,7 +43,7 @@ def last_quarter(ds):
 
 @pytest.mark.parametrize("sid", SCENES)
 def test_each_scene_ran_until_steady(sid):
-    state = data.steady_state(shipped(sid))
+    state = data.steady_state(data.load(sid))
     assert state.flowing, f"{sid}: the flow did not keep flowing"
     assert state.levelled, (f"{sid}: y_com_L still drifts by {state.drift:.3f} d between the last two quarters "
                             f"(2 sem = {2 * state.drift_sem:.3f} d, 5 % of the change = {0.05 * abs(state.total_change):.3f} d)")
@@ -54,7 +51,7 @@ def test_each_scene_ran_until_steady(sid):
 
 @pytest.mark.parametrize("sid", SCENES)
 def test_large_grains_end_above_small_ones(sid):
-    end = last_quarter(shipped(sid))
+    end = last_quarter(data.load(sid))
     gap = end["y_com_L"] - end["y_com_S"]
     # every frame of the last quarter, not only the mean
     assert float(gap.min()) > 0.0
@@ -63,13 +60,12 @@ def test_large_grains_end_above_small_ones(sid):
 
 @pytest.mark.parametrize("sid", SCENES)
 def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(sid):
-    ds = shipped(sid)
+    ds = data.load(sid)
     end = last_quarter(ds)
     bulk = bulk_mask(ds, Window())
     phi = float(end["phi"].values[:, bulk].mean())
     assert PHI_RANGE[0] < phi < PHI_RANGE[1], f"{sid}: bulk phi = {phi:.3f}"
-    if "shear_stress" not in ds:
-        pytest.skip(f"{sid} has no stress fields")
+    assert "shear_stress" in ds, f"{sid}: the campaign dumps stresses, the fields have none"
     tau = np.abs(end["shear_stress"].values[:, bulk]).mean()
     pressure = end["pressure"].values[:, bulk].mean()
     assert tau / pressure == pytest.approx(TAN_THETA, abs=MU_TOLERANCE), f"{sid}: tau/P_zz = {tau / pressure:.3f}"
@@ -84,7 +80,7 @@ def steady_value(ds):
 @pytest.mark.parametrize("ratio", RATIOS)
 def test_the_three_starts_reach_the_same_steady_state_within_the_seed_noise(ratio):
     ids = {start: f"{ratio}_fL0.5_{start}_th25" for start in ("lnb", "snb", "mixed")}
-    runs = {start: shipped(sid) for start, sid in ids.items()}
+    runs = {start: data.load(sid) for start, sid in ids.items()}
     mixed = runs["mixed"]
     n_seeds = int(mixed.attrs["n_seeds"])
     assert n_seeds >= 3 and "y_com_L_sem" in mixed
