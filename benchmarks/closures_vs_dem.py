@@ -23,6 +23,7 @@ Usage::
     nice -n 5 python benchmarks/closures_vs_dem.py results/*/fields.nc --kinematics quasi_steady \\
         --targets f_L y_com both -o targets.csv                  # the calibration-target study
     python benchmarks/closures_vs_dem.py --summarise closures.csv targets.csv
+    python benchmarks/closures_vs_dem.py --summarise closures.csv --by-closure   # docs/verdict.md's layout
 """
 
 from __future__ import annotations
@@ -132,6 +133,24 @@ def _number(value):
     return float(value)
 
 
+def _groups(rows: list[dict]) -> dict[tuple, list[dict]]:
+    """Rows by (size ratio, predicted scene, closure, kinematics, target)."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        key = (float(row["size_ratio"]), row["predicts"], row["closure"], row["kinematics"], row["target"])
+        groups.setdefault(key, []).append(row)
+    return groups
+
+
+def _mean(key: str, part: list[dict]) -> float | None:
+    values = [v for v in (_number(g.get(key)) for g in part) if v is not None]
+    return statistics.fmean(values) if values else None
+
+
+def _held_out(group: list[dict]) -> list[dict]:
+    return [g for g in group if not g.get("error") and g["fit_on"] != g["predicts"]]
+
+
 def summary(rows: list[dict]) -> str:
     """Markdown table, one line per predicted scene, closure, kinematics and target.
 
@@ -139,25 +158,52 @@ def summary(rows: list[dict]) -> str:
     of the same size ratio (``failed``: rows with an error; a fit the data cannot determine is one
     row, at the scene it was fitted on).
     """
-    groups: dict[tuple, list[dict]] = {}
-    for row in rows:
-        key = (float(row["size_ratio"]), row["predicts"], row["closure"], row["kinematics"], row["target"])
-        groups.setdefault(key, []).append(row)
     lines = ["| r | start | closure | kinematics | target | own RMS y_com_L | held-out RMS y_com_L "
              "| held-out RMS y_com_S | held-out RMS f_L | held-out t90 ratio | failed |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for (r, start, closure, kin, target), group in sorted(groups.items()):
-        ok = [g for g in group if not g.get("error")]
-        own = [g for g in ok if g["fit_on"] == g["predicts"]]
-        held = [g for g in ok if g["fit_on"] != g["predicts"]]
+    for (r, start, closure, kin, target), group in sorted(_groups(rows).items()):
+        own = [g for g in group if not g.get("error") and g["fit_on"] == g["predicts"]]
+        held = _held_out(group)
+        failed = sum(1 for g in group if g.get("error"))
+        lines.append(f"| {r:g} | {start} | {closure} | {kin} | {target} | {_fmt(_mean('rms_y_com_L', own))} | "
+                     f"{_fmt(_mean('rms_y_com_L', held))} | {_fmt(_mean('rms_y_com_S', held))} | "
+                     f"{_fmt(_mean('rms_f_L', held))} | {_fmt(_mean('t90_ratio', held))} | {failed} |")
+    return "\n".join(lines)
 
-        def mean(key, part):
-            values = [v for v in (_number(g.get(key)) for g in part) if v is not None]
-            return statistics.fmean(values) if values else None
 
-        lines.append(f"| {r:g} | {start} | {closure} | {kin} | {target} | {_fmt(mean('rms_y_com_L', own))} | "
-                     f"{_fmt(mean('rms_y_com_L', held))} | {_fmt(mean('rms_y_com_S', held))} | "
-                     f"{_fmt(mean('rms_f_L', held))} | {_fmt(mean('t90_ratio', held))} | {len(group) - len(ok)} |")
+def closure_table(rows: list[dict]) -> str:
+    """Held-out RMS of y_com_L (t90 ratio) with one column per closure, as in the docs.
+
+    First one line per size ratio, scene, kinematics and target; then the mean over the scenes of
+    each size ratio.
+    """
+    cells: dict[tuple, dict[str, list[dict]]] = {}
+    for (r, scene, closure, kin, target), group in _groups(rows).items():
+        cells.setdefault((r, scene, kin, target), {})[closure] = _held_out(group)
+    closures = [c for c in CLOSURES if any(c in by for by in cells.values())]
+    order = {k: i for i, k in enumerate(KINEMATICS)}
+
+    def sort_key(key):
+        r, scene, kin, target = key
+        return r, scene, order.get(kin, len(order)), kin, target
+
+    head = " | ".join(closures)
+    lines = [f"| r | scene | kinematics | target | {head} |", "|---|---|---|---|" + "---|" * len(closures)]
+    means: dict[tuple, dict[str, list[float]]] = {}
+    for key in sorted(cells, key=sort_key):
+        r, scene, kin, target = key
+        row = []
+        for closure in closures:
+            rms, t90 = (_mean(name, cells[key].get(closure, [])) for name in ("rms_y_com_L", "t90_ratio"))
+            row.append("-" if rms is None else f"{rms:.2f} ({'-' if t90 is None else f'{t90:.2f}'})")
+            if rms is not None:
+                means.setdefault((r, kin, target), {}).setdefault(closure, []).append(rms)
+        lines.append(f"| {r:g} | {scene} | {kin} | {target} | " + " | ".join(row) + " |")
+    lines += ["", f"| r | kinematics | target | {head} |", "|---|---|---|" + "---|" * len(closures)]
+    for r, kin, target in sorted(means, key=lambda k: (k[0], order.get(k[1], len(order)), k[1], k[2])):
+        by = means[r, kin, target]
+        lines.append(f"| {r:g} | {kin} | {target} | "
+                     + " | ".join(f"{statistics.fmean(by[c]):.3f}" if c in by else "-" for c in closures) + " |")
     return "\n".join(lines)
 
 
@@ -172,10 +218,12 @@ def main() -> None:
     parser.add_argument("-o", "--output", type=Path, help="CSV file of all rows (written as rows come)")
     parser.add_argument("--summarise", nargs="+", type=Path, metavar="CSV",
                         help="only print the summary table of earlier runs' CSV files (no fits)")
+    parser.add_argument("--by-closure", action="store_true",
+                        help="with --summarise: held-out RMS of y_com_L (t90 ratio), one column per closure")
     args = parser.parse_args()
     if args.summarise:
         rows = [row for path in args.summarise for row in csv.DictReader(path.open())]
-        print(summary(rows))
+        print(closure_table(rows) if args.by_closure else summary(rows))
         return
     data = {path: read_netcdf(path) for path in args.fields}
     by_key: dict[tuple, list[Path]] = {}
