@@ -85,13 +85,14 @@ def _metrics(fields, prediction) -> dict:
             "t90_dem": t90["dem"], "t90_model": t90["model"], "t90_ratio": t90["ratio"]}
 
 
-def fit_and_predict(train: Path, tests: list[Path], closure: str, kinematics: str, target: str,
+def fit_and_predict(data: dict, train: Path, tests: list[Path], closure: str, kinematics: str, target: str,
                     cells: int, mixture: dict | None = None) -> list[dict]:
     """Calibrate on ``train`` and compare with it and with each of ``tests``: one row per comparison.
 
-    ``mixture`` is the rheology section measured at the files' size ratio (kinematics that use it).
+    ``data`` maps each path to its fields (read once); ``mixture`` is the rheology section measured
+    at the files' size ratio (kinematics that use it).
     """
-    fields = read_netcdf(train)
+    fields = data[train]
     flow = KINEMATICS[kinematics]
     fixed = flow(train, mixture)
     sections = {"segregation": dict(CLOSURES[closure]), "diffusion": {"model": "shear_rate"},
@@ -107,7 +108,7 @@ def fit_and_predict(train: Path, tests: list[Path], closure: str, kinematics: st
     params = "; ".join(f"{n.split('.')[1]}={v:.4g}" for n, v in zip(fit.names, fit.values))
     rows = []
     for path in [train, *tests]:
-        other = fields if path == train else read_netcdf(path)
+        other = data[path]
         closures = {**fit.closures, **flow(path, mixture)}
         try:
             metrics = _metrics(other, solve(model_scene(other, closures)))
@@ -183,14 +184,13 @@ def closure_table(rows: list[dict]) -> str:
     closures = [c for c in CLOSURES if any(c in by for by in cells.values())]
     order = {k: i for i, k in enumerate(KINEMATICS)}
 
-    def sort_key(key):
-        r, scene, kin, target = key
-        return r, scene, order.get(kin, len(order)), kin, target
+    def rank(kin: str) -> tuple:  # the order of KINEMATICS, then others by name
+        return order.get(kin, len(order)), kin
 
     head = " | ".join(closures)
     lines = [f"| r | scene | kinematics | target | {head} |", "|---|---|---|---|" + "---|" * len(closures)]
     means: dict[tuple, dict[str, list[float]]] = {}
-    for key in sorted(cells, key=sort_key):
+    for key in sorted(cells, key=lambda k: (k[0], k[1], rank(k[2]), k[3])):
         r, scene, kin, target = key
         row = []
         for closure in closures:
@@ -200,7 +200,7 @@ def closure_table(rows: list[dict]) -> str:
                 means.setdefault((r, kin, target), {}).setdefault(closure, []).append(rms)
         lines.append(f"| {r:g} | {scene} | {kin} | {target} | " + " | ".join(row) + " |")
     lines += ["", f"| r | kinematics | target | {head} |", "|---|---|---|" + "---|" * len(closures)]
-    for r, kin, target in sorted(means, key=lambda k: (k[0], order.get(k[1], len(order)), k[1], k[2])):
+    for r, kin, target in sorted(means, key=lambda k: (k[0], rank(k[1]), k[2])):
         by = means[r, kin, target]
         lines.append(f"| {r:g} | {kin} | {target} | "
                      + " | ".join(f"{statistics.fmean(by[c]):.3f}" if c in by else "-" for c in closures) + " |")
@@ -242,7 +242,7 @@ def main() -> None:
             for target in args.targets:
                 for kinematics in args.kinematics:
                     for closure in args.closures:
-                        new = fit_and_predict(train, tests, closure, kinematics, target, args.cells,
+                        new = fit_and_predict(data, train, tests, closure, kinematics, target, args.cells,
                                               mixtures.get(ratio))
                         for row in new:
                             print(" ".join(f"{k}={_fmt(row.get(k))}" for k in COLUMNS if k in row), flush=True)
