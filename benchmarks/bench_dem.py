@@ -11,7 +11,10 @@ time, CPU time (summed over the MPI ranks) and LAMMPS loop time (the time steps 
 start-up, reading the restart and setup, which a run of hours spends nothing on), and ratios
 between variants measured in the same rounds; rates are atom-steps per second of loop time.
 
-1. contacts: ``granular`` against ``hooke_pairwise``, serial and 2 ranks, every size;
+1. contacts: ``granular`` against ``hooke_pairwise``, serial and 2 ranks, every size, with the
+   loop time and its pair-force part; with ``--bound`` also ``hooke_history`` (serial), one
+   ``gran/hooke/history`` instance for all pairs: the same kernel as ``hooke_pairwise``'s five
+   in one pass, so the speed no hybrid of them can pass;
 2. driver overhead: the driver against ``lmp``, serial, ``hooke_pairwise``, every size;
 3. knobs at the middle size, serial, ``hooke_pairwise``: neighbour skin, ``atom_modify sort``,
    dump frames with and without per-atom stress, thermo output (cost per frame or output);
@@ -19,6 +22,7 @@ between variants measured in the same rounds; rates are atom-steps per second of
 
     nice -n 5 python benchmarks/bench_dem.py                  # paper contacts
     nice -n 5 python benchmarks/bench_dem.py --preset quick   # the quick preset's contacts
+    python benchmarks/bench_dem.py --bound --skip-knobs       # the contacts and their bound
 """
 
 from __future__ import annotations
@@ -99,19 +103,26 @@ def _child_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def loop_seconds(log: Path) -> float:
-    """Sum of the ``Loop time`` of every ``run`` in a LAMMPS log: the time steps without start-up,
-    reading the restart and the setup (what a run of hours spends its time on)."""
-    return sum(float(m.group(1)) for m in re.finditer(r"^Loop time of (\S+) on", log.read_text(), re.MULTILINE))
+def log_seconds(log: Path) -> tuple[float, float]:
+    """Loop and pair-force seconds of a LAMMPS log, summed over its ``run`` commands.
+
+    The loop time is the time steps without start-up, reading the restart and the setup (what a
+    run of hours spends its time on); the pair time is the ``Pair`` row of the timing breakdown
+    (average over the ranks), the part the contact model changes.
+    """
+    text = log.read_text()
+    loop = sum(float(m.group(1)) for m in re.finditer(r"^Loop time of (\S+) on", text, re.MULTILINE))
+    pair = sum(float(m.group(1)) for m in re.finditer(r"^Pair\s+\|\s+\S+\s+\|\s+(\S+)", text, re.MULTILINE))
+    return loop, pair
 
 
-def timed(cmd: list[str], cwd: Path) -> tuple[float, float, float]:
-    """Wall-clock, CPU (summed over all processes, e.g. MPI ranks) and loop seconds of ``cmd``."""
+def timed(cmd: list[str], cwd: Path) -> tuple[float, float, float, float]:
+    """Wall-clock, CPU (summed over all processes, e.g. MPI ranks), loop and pair seconds of ``cmd``."""
     started, cpu = time.perf_counter(), _child_cpu()
     subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall, cpu = time.perf_counter() - started, _child_cpu() - cpu
     log = cwd / ("log.resume.lammps" if "pysegregate.dem.worker" in cmd else "log.lmp")
-    return wall, cpu, (loop_seconds(log) if "-c" not in cmd else 0.0)
+    return (wall, cpu, *(log_seconds(log) if "-c" not in cmd else (0.0, 0.0)))
 
 
 def command(folder: Path, runner: str, ranks: int) -> list[str]:
@@ -122,8 +133,8 @@ def command(folder: Path, runner: str, ranks: int) -> list[str]:
     return [mpiexec(), "-n", str(ranks), *cmd] if ranks > 1 else cmd
 
 
-def interleaved(runs: dict[str, tuple[Path, list[str]]], repeats: int) -> dict[str, tuple[float, float, float]]:
-    """Median wall, CPU and loop seconds of each named run, all run once per round."""
+def interleaved(runs: dict[str, tuple[Path, list[str]]], repeats: int) -> dict[str, tuple[float, ...]]:
+    """Median wall, CPU, loop and pair seconds of each named run, all run once per round."""
     times = {name: [] for name in runs}
     for _ in range(repeats):
         for name, (folder, cmd) in runs.items():
@@ -148,9 +159,9 @@ def contacts_and_driver(args, scene: dict) -> dict:
         natoms = sum(counts.values())
         steps = max(400, int(args.atom_steps / natoms) // 400 * 400)
         runs = {}
-        for model in MODELS:
+        for model in MODELS + (("hooke_history",) if args.bound else ()):
             folder = bench_folder(prepared, args.workdir / f"bench-{size}-{model}", sized_scene(scene, size, model), steps)
-            for ranks in (1, 2):
+            for ranks in (1, 2) if model in MODELS else (1,):
                 runs[f"{model} lmp {ranks}"] = folder, command(folder, "lmp", ranks)
             if model == "hooke_pairwise":
                 runs[f"{model} driver 1"] = folder, command(folder, "driver", 1)
@@ -158,19 +169,24 @@ def contacts_and_driver(args, scene: dict) -> dict:
         medians = interleaved(runs, args.repeats)
         print(f"\n{natoms} atoms ({counts['3']} base), {steps} steps, median of {args.repeats}; "
               f"1-min load average after the runs: {os.getloadavg()[0]:.1f}")
-        for name, (wall, cpu, loop) in medians.items():
+        for name, (wall, cpu, loop, pair) in medians.items():
             if name != "startup":
                 rates[(size, name)] = natoms * steps / loop
-                print(f"  {name:24s} {wall:7.2f} s wall, {cpu:7.2f} s CPU, {loop:7.2f} s loop "
+                print(f"  {name:24s} {wall:7.2f} s wall, {cpu:7.2f} s CPU, {loop:7.2f} s loop, {pair:7.2f} s pair "
                       f"{natoms * steps / loop:9.3g} atom-steps/s")
         for ranks in (1, 2):
             old, new = (medians[f"{m} lmp {ranks}"] for m in MODELS)
             print(f"  speed-up hooke_pairwise / granular, {ranks} rank(s): {old[0] / new[0]:.2f}x wall, "
-                  f"{old[1] / new[1]:.2f}x CPU, {old[2] / new[2]:.2f}x loop")
-        (lmp_wall, lmp_cpu, lmp_loop), (drv_wall, drv_cpu, drv_loop) = (
+                  f"{old[1] / new[1]:.2f}x CPU, {old[2] / new[2]:.2f}x loop, {old[3] / new[3]:.2f}x pair")
+        if args.bound:
+            old, new, one = (medians[f"{m} lmp 1"] for m in (*MODELS, "hooke_history"))
+            print(f"  one gran/hooke/history for all pairs (hooke_history), serial: {old[0] / one[0]:.2f}x wall, "
+                  f"{old[3] / one[3]:.2f}x pair over granular; hooke_pairwise's five instances cost "
+                  f"{100 * (new[0] / one[0] - 1):+.1f} % wall, {100 * (new[3] / one[3] - 1):+.1f} % pair over it")
+        (lmp_wall, lmp_cpu, lmp_loop, _), (drv_wall, drv_cpu, drv_loop, _) = (
             medians["hooke_pairwise lmp 1"], medians["hooke_pairwise driver 1"])
         print(f"  driver loop time / lmp loop time (serial): {100 * (drv_loop / lmp_loop - 1):+.1f} %")
-        startup_wall, startup_cpu, _ = medians["startup"]
+        startup_wall, startup_cpu, *_ = medians["startup"]
         print(f"  driver overhead (serial): {100 * (drv_wall / lmp_wall - 1):+.1f} % wall, "
               f"{100 * (drv_cpu / lmp_cpu - 1):+.1f} % CPU; without the Python start-up ({startup_wall:.2f} s wall, "
               f"{startup_cpu:.2f} s CPU): {100 * ((drv_wall - startup_wall) / lmp_wall - 1):+.1f} % wall, "
@@ -202,10 +218,10 @@ def knobs(args, scene: dict) -> None:
         folder = bench_folder(prepared, args.workdir / f"knob-{name.replace(' ', '_').replace(',', '')}", sized, steps, extra, changes)
         runs[name] = folder, command(folder, "lmp", 1)
     medians = interleaved(runs, args.repeats)
-    base_wall, base_cpu, base_loop = medians["baseline"]
+    base_wall, base_cpu, base_loop, _ = medians["baseline"]
     print(f"\nknobs, {natoms} atoms, {steps} steps, hooke_pairwise, lmp serial, skin {SKIN} and LAMMPS's sort by "
           f"default; median of {args.repeats}, 1-min load {os.getloadavg()[0]:.1f}")
-    for name, (wall, cpu, loop) in medians.items():
+    for name, (wall, cpu, loop, _) in medians.items():
         line = (f"  {name:24s} {wall:7.2f} s wall ({wall / base_wall:5.3f}x), {cpu:7.2f} s CPU ({cpu / base_cpu:5.3f}x), "
                 f"{loop:7.2f} s loop ({loop / base_loop:5.3f}x)")
         if "every" in name and "sort" not in name:
@@ -238,6 +254,9 @@ def main() -> None:
     parser.add_argument("--atom-steps", type=float, default=2.0e7, help="work per timed run")
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES), choices=list(SIZES))
     parser.add_argument("--skip-knobs", action="store_true")
+    parser.add_argument("--bound", action="store_true",
+                        help="also time hooke_history (one gran/hooke/history instance, serial): the speed that "
+                             "no hybrid of gran/hooke/history instances can exceed")
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
     raw = {"mixture": MIXTURE}
