@@ -106,22 +106,24 @@ def test_steady_logistic_second_order():
     assert np.all(orders(errors) > 1.9), errors
 
 
-@pytest.mark.parametrize(
-    "initial, tolerance, min_order", [("mixed", 4e-4, 1.9), ("lnb", 1e-3, 1.7), ("snb", 1.2e-4, 1.9)]
-)
-def test_cole_hopf_transients(initial, tolerance, min_order):
+@pytest.mark.parametrize("initial, tolerance", [("mixed", 2e-5), ("lnb", 1e-4), ("snb", 5e-5)])
+def test_cole_hopf_transients(initial, tolerance):
     # Pe = 20; outputs at tau = q t / H = 0.6, 1.5; stated tolerance = max error at 200 cells
+    # (the van Leer slopes gave 1.7e-5, 1.5e-4, 8.7e-5). Tight rtol: the time error would blur
+    # the order on the finer grids. Observed orders 200 -> 400 -> 800: 1.97, 1.98 (mixed),
+    # 1.76, 1.88 (LNB), 1.81, 1.92 (SNB); 2 is approached from below as the limiter's share
+    # of the error shrinks.
     pe, times = 20.0, [600.0, 1500.0]
     errors = []
-    for cells in (100, 200):
-        ds = solve(constant_scene(pe, cells, initial, t_end=1500.0, output_times=times))
+    for cells in (200, 400, 800):
+        ds = solve(constant_scene(pe, cells, initial, rtol=1e-9, atol=1e-11, t_end=1500.0, output_times=times))
         assert_physical(ds, 0.5)
         errors.append(max(
             np.abs(ds.f_L.sel(time=t).values - cole_hopf(ds.y.values / H, t, pe, Q / (pe * H), 0.5, initial, 800)).max()
             for t in times
         ))
-    assert errors[-1] < tolerance
-    assert orders(errors)[0] > min_order, errors
+    assert errors[0] < tolerance
+    assert orders(errors)[-1] > 1.85, errors
 
 
 def unit_mixed_scene(pe, cells, times):
@@ -169,6 +171,25 @@ def test_wall_cells_in_a_steep_boundary_layer():
     assert f.min() >= 0.0 and f.max() <= 1.0
     assert errors.max() <= 1e-3, errors.max(axis=1)
     assert errors[:, [0, -1]].max() <= 7e-4, errors[:, [0, -1]]  # the wall cells: 3.0e-3 before
+
+
+def test_pe_100_on_200_cells_within_1e_3_from_t_005_to_steady():
+    # The steady front at cell Peclet 0.5 is where the error peaks (van Leer's slopes: 1.9e-3 at
+    # the front's foot); the kappa = 1/3 face values leave 8.0e-4. The observed max-norm order,
+    # wall cells included, approaches 2 on finer grids: 1.44 (200 -> 400), 1.78, 1.90 (-> 1600).
+    pe, times = 100.0, [0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
+    errors = []
+    for cells in (200, 800, 1600):
+        f = solve(unit_mixed_scene(pe, cells, times)).f_L.values
+        assert f.min() >= -1e-12 and f.max() <= 1.0 + 1e-12  # the round-off of the banded solves
+        np.testing.assert_allclose(f.mean(axis=1), 0.7, rtol=0, atol=1e-12)
+        edges = np.linspace(0.0, 1.0, cells + 1)
+        errors.append(max(
+            np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600)).max()
+            for k, t in enumerate(times)
+        ))
+    assert errors[0] <= 1e-3, errors
+    assert np.log2(errors[1] / errors[2]) > 1.85, errors
 
 
 def test_zero_diffusion_limit_approaches_the_shock_solution():

@@ -7,8 +7,11 @@ base and surface fluxes are exactly zero, so v_seg is never needed where it dive
 
     F_i = w_i f_i^- (1 - f_i^+)  -  D_i (f_{i+1} - f_i) / dy,
 
-* f_i^- (f_i^+) is the value of cell i (i + 1) reconstructed at face i with the van Leer slope
-  s_j = 2 a b / (a + b) if a b > 0 else 0 (a, b the backward and forward differences). The two
+* f_i^- (f_i^+) is the value of cell i (i + 1) reconstructed at face i, upwind-biased for the
+  species it carries (large grains rise from below, small grains sink from above): the kappa =
+  1/3 face value with a smooth limiter (:func:`_upwind_biased`), third order where the limiter
+  is inactive, zero offset at an extremum. At Pe = 100 on 200 cells it brings the largest
+  error against Cole-Hopf from 1.9e-3 (the van Leer slope 2 a b / (a + b)) to 8.0e-4. The two
   wall cells have one neighbour only: their slope is :func:`wall_slope` (the one-sided
   difference, limited by the room left before the bound on the wall side) times
   :func:`wall_damping` (which switches it off where the wall face's cell Peclet number is
@@ -18,7 +21,7 @@ base and surface fluxes are exactly zero, so v_seg is never needed where it dive
 * Large grains rise from the cell below, small grains sink from the cell above: the segregation
   flux is increasing in f^- and decreasing in f^+ (monotone, Gray-Thornton splitting), and it
   vanishes when the cell below has no large or the cell above no small grains. With the limiter
-  this keeps 0 <= f <= 1 (a cell at 1 has zero slope, so nothing enters it), without clipping;
+  this keeps 0 <= f <= 1 (a cell at 1 has zero offsets, so nothing enters it), without clipping;
   the time integrator rejects any step that leaves [-BOUND_TOL, 1 + BOUND_TOL] (round-off).
 * w_i and D_i are the closures at the face composition (f_i + f_{i+1}) / 2 and the flow state.
 * Second order on smooth solutions, wall cells included (first order only at extrema, where
@@ -103,32 +106,52 @@ def wall_damping(w: float, dw: float, d: float, dd: float, dy: float):
     return chi, -4.0 * half**3 * chi * chi * dhalf
 
 
-def _van_leer(f: np.ndarray, derivatives: bool):
-    """Limited slopes of all cells (and, if asked, their derivatives).
+def _upwind_biased(up, down):
+    """Twice the face offset of a cell: the kappa = 1/3 face value with a smooth limiter.
 
-    Inner cells: s = 2 a b / (a + b) if a b > 0 else 0, a = f_j - f_{j-1}, b = f_{j+1} - f_j;
-    ds/da = 2 b^2 / (a + b)^2, ds/db = 2 a^2 / (a + b)^2 where a b > 0 (written with the ratios
-    a / (a + b), b / (a + b) <= 1, so tiny differences neither overflow nor divide by zero).
-    Wall cells: :func:`wall_slope`. Returns s, or (s, ds_j/df_{j-1}, ds_j/df_j, ds_j/df_{j+1}),
-    each of shape (cells,).
+    ``up`` is the difference on the upwind side of the face, ``down`` the one on its side.
+    offset = (up + 2 down) / 6 * L (unlimited: the third-order kappa = 1/3 face value of van Leer's
+    MUSCL family), L = 2 p q / (q^2 - 2 p q + 4 p^2), p = up down, q = up^2 + down^2, zero where
+    p <= 0. In terms of r = down / up and u = r + 1/r: L = 1 - (u - 2)^2 / (u^2 - 2 u + 4), so the
+    limiter phi(r) = (1 + 2 r) L / 3 equals the kappa = 1/3 value to O((r - 1)^4) (98.6 % of it at
+    r = 1.65, the ratio on the logistic at cell Peclet 0.5), phi <= 0.66 (2 r) keeps the face value
+    between the cell and its downwind neighbour, and phi <= 1.88 < 2. Computed on the differences
+    scaled by max(|up|, |down|) (L is homogeneous of degree 0). Returns (s, ds/dup, ds/ddown).
     """
+    same = up * down > 0.0
+    m = np.where(same, np.maximum(np.abs(up), np.abs(down)), 1.0)
+    a, b = np.where(same, up / m, 0.0), np.where(same, down / m, 0.0)
+    p, q = a * b, a * a + b * b
+    num, den = 2.0 * p * q, np.where(same, q * q - 2.0 * p * q + 4.0 * p * p, 1.0)
+    L = same * num / den
+    dnum_a, dnum_b = 2.0 * b * q + 4.0 * a * p, 2.0 * a * q + 4.0 * b * p
+    dden_a = 4.0 * a * q - 2.0 * b * q - 4.0 * a * p + 8.0 * p * b
+    dden_b = 4.0 * b * q - 2.0 * a * q - 4.0 * b * p + 8.0 * p * a
+    dL_a = same * (dnum_a * den - num * dden_a) / (den * den) / m
+    dL_b = same * (dnum_b * den - num * dden_b) / (den * den) / m
+    c = (up + 2.0 * down) / 3.0
+    return c * L, L / 3.0 + c * dL_a, 2.0 * L / 3.0 + c * dL_b
+
+
+def _offsets(f: np.ndarray, derivatives: bool):
+    """Face offsets of all cells: (s_up, s_dn) with f^- = f_j + s_up / 2 at the upper face and
+    f^+ = f_j - s_dn / 2 at the lower face (large grains rise: f^- is upwind from below, f^+ from
+    above); with derivatives, also [d/df_{j-1}, d/df_j, d/df_{j+1}] of each. Wall cells:
+    :func:`wall_slope`."""
     diff = np.diff(f)
     a, b = np.concatenate(([0.0], diff)), np.concatenate((diff, [0.0]))
-    ab = a * b
-    same = ab > 0.0
-    total = np.where(same, a + b, 1.0)
-    s = same * (2.0 * ab / total)
+    s_up, up_a, up_b = _upwind_biased(a, b)
+    s_dn, dn_b, dn_a = _upwind_biased(b, a)
     base, base_wall, base_inner = wall_slope(f[0], f[1])
     top, top_wall, top_inner = wall_slope(f[-1], f[-2])
-    s[0], s[-1] = base, -top
+    s_up[0], s_dn[-1] = base, -top
     if not derivatives:
-        return s
-    ra, rb = a / total, b / total
-    ds_da, ds_db = same * (2.0 * rb * rb), same * (2.0 * ra * ra)
-    below, centre, above = -ds_da, ds_da - ds_db, ds_db
-    centre[0], above[0] = base_wall, base_inner
-    below[-1], centre[-1] = -top_inner, -top_wall
-    return s, below, centre, above
+        return s_up, s_dn
+    up = [-up_a, up_a - up_b, up_b]
+    dn = [-dn_a, dn_a - dn_b, dn_b]
+    up[1][0], up[2][0] = base_wall, base_inner
+    dn[0][-1], dn[1][-1] = -top_inner, -top_wall
+    return s_up, s_dn, up, dn
 
 
 class SegregationOperator:
@@ -149,10 +172,10 @@ class SegregationOperator:
         self.diffusion = diffusion
 
     @staticmethod
-    def _reconstruct(f: np.ndarray, slope: np.ndarray):
+    def _reconstruct(f: np.ndarray, offsets):
         """Face states f^- (from below) and f^+ (from above) at the interior faces."""
-        half = 0.5 * slope
-        return f[:-1] + half[:-1], f[1:] - half[1:]
+        s_up, s_dn = offsets[0], offsets[1]
+        return f[:-1] + 0.5 * s_up[:-1], f[1:] - 0.5 * s_dn[1:]
 
     def _closures(self, f: np.ndarray, state: FlowState | None):
         """(w, dw/df, D, dD/df) at the interior faces, on the face-mean composition."""
@@ -163,24 +186,23 @@ class SegregationOperator:
         return tuple(np.broadcast_to(np.asarray(x, dtype=float), shape) for x in (w, dw, d, dd))
 
     def _slopes(self, f, closures, derivatives: bool):
-        """:func:`_van_leer` slopes with the wall cells weighted by :func:`wall_damping`."""
-        out = _van_leer(f, derivatives)
-        s = out if not derivatives else out[0]
+        """:func:`_offsets` with the wall cells weighted by :func:`wall_damping`."""
+        out = _offsets(f, derivatives)
+        s_up, s_dn = out[0], out[1]
         w, dw, d, dd = closures
         dy = self.grid.dy
         chi_b, dchi_b = wall_damping(w[0], dw[0], d[0], dd[0], dy)
         chi_t, dchi_t = wall_damping(w[-1], dw[-1], d[-1], dd[-1], dy)
-        base, top = s[0], s[-1]
-        s[0], s[-1] = chi_b * base, chi_t * top
+        base, top = s_up[0], s_dn[-1]
+        s_up[0], s_dn[-1] = chi_b * base, chi_t * top
         if not derivatives:
-            return s
-        _, below, centre, above = out
-        # chi depends on the face composition (f_0 + f_1) / 2, resp. (f_{n-2} + f_{n-1}) / 2
-        centre[0] = chi_b * centre[0] + 0.5 * dchi_b * base
-        above[0] = chi_b * above[0] + 0.5 * dchi_b * base
-        centre[-1] = chi_t * centre[-1] + 0.5 * dchi_t * top
-        below[-1] = chi_t * below[-1] + 0.5 * dchi_t * top
-        return s, below, centre, above
+            return s_up, s_dn
+        up, dn = out[2], out[3]
+        up[1][0] = chi_b * up[1][0] + 0.5 * dchi_b * base
+        up[2][0] = chi_b * up[2][0] + 0.5 * dchi_b * base
+        dn[1][-1] = chi_t * dn[1][-1] + 0.5 * dchi_t * top
+        dn[0][-1] = chi_t * dn[0][-1] + 0.5 * dchi_t * top
+        return s_up, s_dn, up, dn
 
     def face_flux(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """Total upward flux of the large species at the interior faces, shape (cells - 1,)."""
@@ -205,8 +227,8 @@ class SegregationOperator:
         n = f.size
         closures = self._closures(f, state)
         w, dw, d, dd = closures
-        slope, below, centre, above = self._slopes(f, closures, True)
-        lower, upper = self._reconstruct(f, slope)
+        s_up, s_dn, up, dn = self._slopes(f, closures, True)
+        lower, upper = self._reconstruct(f, (s_up, s_dn))
         grad = (f[1:] - f[:-1]) / dy
         # dF_i/df through the reconstructed states, the face-mean composition and the gradient
         d_lower = w * (1.0 - upper) / dy
@@ -215,10 +237,10 @@ class SegregationOperator:
         # c[m][i] = dF_i / df_{i+m}: f^- = f_i + s_i / 2 (s_i on f_{i-1..i+1}),
         # f^+ = f_{i+1} - s_{i+1} / 2 (s_{i+1} on f_{i..i+2})
         half_lo, half_up = 0.5 * d_lower, 0.5 * d_upper
-        c_m1 = half_lo * below[:-1]
-        c_0 = d_lower + d_mean + d / dy**2 + half_lo * centre[:-1] - half_up * below[1:]
-        c_1 = d_upper + d_mean - d / dy**2 + half_lo * above[:-1] - half_up * centre[1:]
-        c_2 = -half_up * above[1:]
+        c_m1 = half_lo * up[0][:-1]
+        c_0 = d_lower + d_mean + d / dy**2 + half_lo * up[1][:-1] - half_up * dn[0][1:]
+        c_1 = d_upper + d_mean - d / dy**2 + half_lo * up[2][:-1] - half_up * dn[1][1:]
+        c_2 = -half_up * dn[2][1:]
         # face i adds +dF_i/dy to row i + 1 and -dF_i/dy to row i (band row = 2 + row - col)
         ab = np.zeros((5, n))
         ab[4, : n - 2] = c_m1[1:]

@@ -13,7 +13,7 @@ error scales, the curvature carried to the next step, the Hermite output), which
 applies to whole arrays and the compiled loop one cell at a time; and all constants.
 
 *Twinned* (written again here, operation for operation, where numba cannot compile the reference's
-version, or not at its speed): the face closures and flow state, the limited slopes, the right-hand
+version, or not at its speed): the face closures and flow state, the limited face offsets, the right-hand
 side and its exact penta-diagonal Jacobian (loops over faces where the reference evaluates closure
 objects on arrays); the banded LU (the unblocked algorithm of LAPACK's ``dgbtf2``/``dgbtrs``,
 multiplying by the pivots' reciprocals, where the reference calls LAPACK through SciPy); the Newton
@@ -189,30 +189,48 @@ def _face_closures(f, model):
 
 
 @njit(**_JIT)
+def _upwind_biased(up, down):
+    """Scalar :func:`~.discretisation._upwind_biased`: (s, ds/dup, ds/ddown)."""
+    if not up * down > 0.0:
+        return 0.0, 0.0, 0.0
+    m = max(abs(up), abs(down))
+    a, b = up / m, down / m
+    p, q = a * b, a * a + b * b
+    num, den = 2.0 * p * q, q * q - 2.0 * p * q + 4.0 * p * p
+    lim = num / den
+    dnum_a, dnum_b = 2.0 * b * q + 4.0 * a * p, 2.0 * a * q + 4.0 * b * p
+    dden_a = 4.0 * a * q - 2.0 * b * q - 4.0 * a * p + 8.0 * p * b
+    dden_b = 4.0 * b * q - 2.0 * a * q - 4.0 * b * p + 8.0 * p * a
+    dl_a = (dnum_a * den - num * dden_a) / (den * den) / m
+    dl_b = (dnum_b * den - num * dden_b) / (den * den) / m
+    c = (up + 2.0 * down) / 3.0
+    return c * lim, lim / 3.0 + c * dl_a, 2.0 * lim / 3.0 + c * dl_b
+
+
+@njit(**_JIT)
 def _slopes(f, w, dw, d, dd, dy):
-    """Slopes s per cell and ds_j/df_{j-1}, ds_j/df_j, ds_j/df_{j+1}, as ``SegregationOperator._slopes``."""
+    """Face offsets (s_up, s_dn) per cell and their derivatives (d/df_{j-1}, d/df_j, d/df_{j+1},
+    rows 0-2 of ``up`` and ``dn``), as ``SegregationOperator._slopes``."""
     n = f.size
-    s, below, centre, above = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    s_up, s_dn = np.zeros(n), np.zeros(n)
+    up, dn = np.zeros((3, n)), np.zeros((3, n))
     for j in range(1, n - 1):
         a, b = f[j] - f[j - 1], f[j + 1] - f[j]
-        ab = a * b
-        if ab > 0.0:
-            total = a + b
-            s[j] = 2.0 * ab / total
-            ra, rb = a / total, b / total
-            da, db = 2.0 * rb * rb, 2.0 * ra * ra
-            below[j], centre[j], above[j] = -da, da - db, db
+        s_up[j], up_a, up_b = _upwind_biased(a, b)
+        s_dn[j], dn_b, dn_a = _upwind_biased(b, a)
+        up[0, j], up[1, j], up[2, j] = -up_a, up_a - up_b, up_b
+        dn[0, j], dn[1, j], dn[2, j] = -dn_a, dn_a - dn_b, dn_b
     base, base_wall, base_inner = _wall_slope(f[0], f[1])
     top, top_wall, top_inner = _wall_slope(f[n - 1], f[n - 2])
     top, top_wall, top_inner = -top, -top_wall, -top_inner
     chi_b, dchi_b = _wall_damping(w[0], dw[0], d[0], dd[0], dy)
     chi_t, dchi_t = _wall_damping(w[n - 2], dw[n - 2], d[n - 2], dd[n - 2], dy)
-    s[0], s[n - 1] = chi_b * base, chi_t * top
-    centre[0] = chi_b * base_wall + 0.5 * dchi_b * base
-    above[0] = chi_b * base_inner + 0.5 * dchi_b * base
-    centre[n - 1] = chi_t * top_wall + 0.5 * dchi_t * top
-    below[n - 1] = chi_t * top_inner + 0.5 * dchi_t * top
-    return s, below, centre, above
+    s_up[0], s_dn[n - 1] = chi_b * base, chi_t * top
+    up[1, 0] = chi_b * base_wall + 0.5 * dchi_b * base
+    up[2, 0] = chi_b * base_inner + 0.5 * dchi_b * base
+    dn[1, n - 1] = chi_t * top_wall + 0.5 * dchi_t * top
+    dn[0, n - 1] = chi_t * top_inner + 0.5 * dchi_t * top
+    return s_up, s_dn, up, dn
 
 
 @njit(**_JIT)
@@ -221,11 +239,11 @@ def _rhs(f, model, out):
     dy = model[0]
     n = f.size
     w, dw, d, dd = _face_closures(f, model)
-    s = _slopes(f, w, dw, d, dd, dy)[0]
+    s_up, s_dn = _slopes(f, w, dw, d, dd, dy)[:2]
     inv = 1.0 / dy
     below = 0.0  # flux through the face below the current cell
     for i in range(n - 1):
-        flux = w[i] * (f[i] + 0.5 * s[i]) * (1.0 - (f[i + 1] - 0.5 * s[i + 1])) \
+        flux = w[i] * (f[i] + 0.5 * s_up[i]) * (1.0 - (f[i + 1] - 0.5 * s_dn[i + 1])) \
             - (d[i] / dy) * (f[i + 1] - f[i])
         out[i] = (below - flux) * inv
         below = flux
@@ -239,21 +257,21 @@ def _jacobian(f, model):
     dy = model[0]
     n = f.size
     w, dw, d, dd = _face_closures(f, model)
-    s, below, centre, above = _slopes(f, w, dw, d, dd, dy)
+    s_up, s_dn, up, dn = _slopes(f, w, dw, d, dd, dy)
     ab = np.zeros((5, n))
     dy2 = dy**2
     for i in range(n - 1):
-        lower = f[i] + 0.5 * s[i]
-        upper = f[i + 1] - 0.5 * s[i + 1]
+        lower = f[i] + 0.5 * s_up[i]
+        upper = f[i + 1] - 0.5 * s_dn[i + 1]
         grad = (f[i + 1] - f[i]) / dy
         d_lower = w[i] * (1.0 - upper) / dy
         d_upper = -w[i] * lower / dy
         d_mean = 0.5 * (dw[i] * lower * (1.0 - upper) - dd[i] * grad) / dy
         half_lo, half_up = 0.5 * d_lower, 0.5 * d_upper
-        c_m1 = half_lo * below[i]
-        c_0 = d_lower + d_mean + d[i] / dy2 + half_lo * centre[i] - half_up * below[i + 1]
-        c_1 = d_upper + d_mean - d[i] / dy2 + half_lo * above[i] - half_up * centre[i + 1]
-        c_2 = -half_up * above[i + 1]
+        c_m1 = half_lo * up[0, i]
+        c_0 = d_lower + d_mean + d[i] / dy2 + half_lo * up[1, i] - half_up * dn[0, i + 1]
+        c_1 = d_upper + d_mean - d[i] / dy2 + half_lo * up[2, i] - half_up * dn[1, i + 1]
+        c_2 = -half_up * dn[2, i + 1]
         # dF_i / df_{i+m} enters row i + 1 with + and row i with - (band row = 2 + row - col)
         if i >= 1:
             ab[4, i - 1] += c_m1

@@ -160,8 +160,8 @@ def step_limit(settings: dict):
 def to_dataset(model: Model, run, backend: str = "numpy") -> xr.Dataset:
     """Pack a :class:`~.timestep.Trajectory` of a model into the netCDF-contract dataset."""
     grid, f = model.grid, run.states
-    attrs = {"scene": model.scene_text, "solver": "finite volume (van Leer, Gray-Thornton "
-             "splitting) + TR-BDF2 with error control", "backend": backend, **run.stats}
+    attrs = {"scene": model.scene_text, "solver": "finite volume (kappa = 1/3 face values, smooth "
+             "limiter, Gray-Thornton splitting) + TR-BDF2 with error control", "backend": backend, **run.stats}
     if run.steady_time is not None:
         attrs["steady_time"] = run.steady_time
     return xr.Dataset(
