@@ -16,6 +16,7 @@ from pysegregate.continuum import fast
 from pysegregate.continuum import timestep as ts
 from pysegregate.continuum.closures import ConstantDiffusion
 from pysegregate.continuum.exact import cole_hopf
+from pysegregate.continuum.discretisation import smooth_limiter, smooth_limiter_gradient
 from pysegregate.continuum.fast import _jacobian, _rhs, fast_model
 from pysegregate.continuum.model import Model
 from pysegregate.continuum.solve import build_system
@@ -110,7 +111,7 @@ def test_unknown_backend_is_a_scene_error():
         validate_scene(constant_scene(20.0, 30, "lnb", backend="fortran"))
 
 
-def test_shared_stage_formulas_compile_to_the_same_arithmetic(rng):
+def test_shared_formulas_compile_to_the_same_arithmetic(rng):
     """The reference applies them to arrays, the compiled loop cell by cell: equal to the last bit."""
     y, z0, yg, y1, zg, rhs_1, previous = rng.uniform(-1.0, 1.0, (7, 50))
     h, s = 0.37, 0.3
@@ -128,6 +129,10 @@ def test_shared_stage_formulas_compile_to_the_same_arithmetic(rng):
         compiled = getattr(fast, "_" + name)
         cells = [compiled(*(a[i] if np.ndim(a) else a for a in args)) for i in range(y.size)]
         np.testing.assert_array_equal(np.transpose(cells), np.asarray(reference), err_msg=name)
+    a, b = rng.uniform(0.01, 1.0, (2, 50))  # the face-offset limiter on scaled differences
+    np.testing.assert_array_equal([fast._limiter(a[i], b[i]) for i in range(50)], smooth_limiter(a, b))
+    np.testing.assert_array_equal(np.transpose([fast._limiter_gradient(a[i], b[i]) for i in range(50)]),
+                                  np.asarray(smooth_limiter_gradient(a, b)))
     for x in (yg, np.where(y > 0.5, np.nan, yg)):  # the loop twin of scaled_max, nan included
         np.testing.assert_equal(fast._scaled_max(x, 1.0 + y1**2), ts.scaled_max(x, 1.0 + y1**2))
 

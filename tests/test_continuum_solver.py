@@ -8,7 +8,7 @@ import pytest
 from _continuum_cases import H, assert_physical, constant_scene, paper_scene
 from pysegregate import SceneError, load_scene, solve
 from pysegregate.continuum.closures import JopRheology
-from pysegregate.continuum.discretisation import SegregationOperator
+from pysegregate.continuum.discretisation import SegregationOperator, smooth_limiter, smooth_limiter_gradient
 from pysegregate.continuum.exact import lambda_group, particle_force_steady, steady_logistic
 from pysegregate.continuum.flow import FlowState, FrozenFlow
 from pysegregate.continuum.model import Model
@@ -28,6 +28,26 @@ def dense(ab):
 
 def finite_difference(func, f, step=1e-7):
     return np.column_stack([(func(f + step * e) - func(f - step * e)) / (2 * step) for e in np.eye(f.size)])
+
+
+def test_smooth_limiter_is_third_order_and_total_variation_diminishing():
+    # phi(r) = (1 + 2 r) L / 3 with r = b / a: the kappa = 1/3 value (1 + 2 r) / 3 to O((r - 1)^4),
+    # within the TVD region phi <= min(0.661 * 2 r, 1.882)
+    r = np.concatenate((np.geomspace(1e-6, 1e6, 2001), [1.0]))
+    scale = np.maximum(1.0, r)  # the scaled differences (1, r) / max(1, r)
+    phi = (1.0 + 2.0 * r) / 3.0 * smooth_limiter(1.0 / scale, r / scale)
+    assert phi[-1] == 1.0
+    assert np.all(phi <= 0.661 * 2.0 * r) and phi.max() <= 1.882
+    near = np.array([0.9, 0.95, 0.99, 1.01, 1.1])
+    gap = np.abs((1.0 + 2.0 * near) / 3.0 * (1.0 - smooth_limiter(1.0, near)))
+    assert np.all(gap <= 0.3 * (near - 1.0) ** 4)
+    assert smooth_limiter(1.0 / 1.65, 1.0) == pytest.approx(0.986, abs=1e-3)  # phi / kappa = L
+    # the gradient is the derivative of the value
+    a, b, step = np.array([0.3, 1.0, 0.8]), np.array([1.0, 0.2, 0.8]), 1e-7
+    value, d_a, d_b = smooth_limiter_gradient(a, b)
+    np.testing.assert_array_equal(value, smooth_limiter(a, b))
+    np.testing.assert_allclose(d_a, (smooth_limiter(a + step, b) - smooth_limiter(a - step, b)) / (2 * step), rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(d_b, (smooth_limiter(a, b + step) - smooth_limiter(a, b - step)) / (2 * step), rtol=1e-6, atol=1e-8)
 
 
 @pytest.mark.parametrize(

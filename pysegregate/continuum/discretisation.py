@@ -9,7 +9,7 @@ base and surface fluxes are exactly zero, so v_seg is never needed where it dive
 
 * f_i^- (f_i^+) is the value of cell i (i + 1) reconstructed at face i, upwind-biased for the
   species it carries (large grains rise from below, small grains sink from above): the kappa =
-  1/3 face value with a smooth limiter (:func:`_upwind_biased`), third order where the limiter
+  1/3 face value with a smooth limiter (:func:`smooth_limiter`), third order where the limiter
   is inactive, zero offset at an extremum. At Pe = 100 on 200 cells it brings the largest
   error against Cole-Hopf from 1.9e-3 (the van Leer slope 2 a b / (a + b)) to 8.0e-4. The two
   wall cells have one neighbour only: their slope is :func:`wall_slope` (the one-sided
@@ -106,47 +106,63 @@ def wall_damping(w: float, dw: float, d: float, dd: float, dy: float):
     return chi, -4.0 * half**3 * chi * chi * dhalf
 
 
-def _upwind_biased(up, down):
-    """Twice the face offset of a cell: the kappa = 1/3 face value with a smooth limiter.
+def smooth_limiter(a, b):
+    """L(a, b) = 2 p q / (q^2 - 2 p q + 4 p^2), p = a b, q = a^2 + b^2, for a b > 0.
 
-    ``up`` is the difference on the upwind side of the face, ``down`` the one on its side.
-    offset = (up + 2 down) / 6 * L (unlimited: the third-order kappa = 1/3 face value of van Leer's
-    MUSCL family), L = 2 p q / (q^2 - 2 p q + 4 p^2), p = up down, q = up^2 + down^2, zero where
-    p <= 0. In terms of r = down / up and u = r + 1/r: L = 1 - (u - 2)^2 / (u^2 - 2 u + 4), so the
-    limiter phi(r) = (1 + 2 r) L / 3 equals the kappa = 1/3 value to O((r - 1)^4) (98.6 % of it at
-    r = 1.65, the ratio on the logistic at cell Peclet 0.5), phi <= 0.66 (2 r) keeps the face value
-    between the cell and its downwind neighbour, and phi <= 1.88 < 2. Computed on the differences
-    scaled by max(|up|, |down|) (L is homogeneous of degree 0). Returns (s, ds/dup, ds/ddown).
+    The face offsets of a cell with backward and forward differences a and b are
+    (a + 2 b) / 6 * L (upper face) and (b + 2 a) / 6 * L (lower face): unlimited (L = 1), the
+    third-order kappa = 1/3 face values of van Leer's MUSCL family. With r = b / a and
+    u = r + 1/r, L = 1 - (u - 2)^2 / (u^2 - 2 u + 4), so phi(r) = (1 + 2 r) L / 3 equals the
+    kappa = 1/3 value to O((r - 1)^4) (98.6 % of it at r = 1.65, the ratio on the logistic at cell
+    Peclet 0.5); phi <= 0.661 (2 r) keeps the face value between the cell and its downwind
+    neighbour, and phi <= 1.882 < 2. L is symmetric and homogeneous of degree 0: callers pass the
+    differences scaled by max(|a|, |b|). Plain arithmetic on scalars or arrays (the compiled path
+    jit-compiles this very function).
     """
-    same = up * down > 0.0
-    m = np.where(same, np.maximum(np.abs(up), np.abs(down)), 1.0)
-    a, b = np.where(same, up / m, 0.0), np.where(same, down / m, 0.0)
     p, q = a * b, a * a + b * b
-    num, den = 2.0 * p * q, np.where(same, q * q - 2.0 * p * q + 4.0 * p * p, 1.0)
-    L = same * num / den
+    return 2.0 * p * q / (q * q - 2.0 * p * q + 4.0 * p * p)
+
+
+def smooth_limiter_gradient(a, b):
+    """(L, dL/da, dL/db) of :func:`smooth_limiter` at the scaled differences a, b."""
+    p, q = a * b, a * a + b * b
+    num, den = 2.0 * p * q, q * q - 2.0 * p * q + 4.0 * p * p
     dnum_a, dnum_b = 2.0 * b * q + 4.0 * a * p, 2.0 * a * q + 4.0 * b * p
     dden_a = 4.0 * a * q - 2.0 * b * q - 4.0 * a * p + 8.0 * p * b
     dden_b = 4.0 * b * q - 2.0 * a * q - 4.0 * b * p + 8.0 * p * a
-    dL_a = same * (dnum_a * den - num * dden_a) / (den * den) / m
-    dL_b = same * (dnum_b * den - num * dden_b) / (den * den) / m
-    c = (up + 2.0 * down) / 3.0
-    return c * L, L / 3.0 + c * dL_a, 2.0 * L / 3.0 + c * dL_b
+    den2 = den * den
+    return num / den, (dnum_a * den - num * dden_a) / den2, (dnum_b * den - num * dden_b) / den2
 
 
 def _offsets(f: np.ndarray, derivatives: bool):
-    """Face offsets of all cells: (s_up, s_dn) with f^- = f_j + s_up / 2 at the upper face and
-    f^+ = f_j - s_dn / 2 at the lower face (large grains rise: f^- is upwind from below, f^+ from
-    above); with derivatives, also [d/df_{j-1}, d/df_j, d/df_{j+1}] of each. Wall cells:
-    :func:`wall_slope`."""
+    """Face offsets of all cells, twice the distance of the face values from the cell average.
+
+    f^- = f_j + s_up / 2 at cell j's upper face (large grains rise: upwind from below) and
+    f^+ = f_j - s_dn / 2 at its lower face, with the :func:`smooth_limiter`; zero at extrema.
+    Wall cells: :func:`wall_slope` (s_up of the base cell, s_dn of the top cell). Returns
+    (s_up, s_dn), with derivatives also ``up`` and ``dn``, each the list of d/df_{j-1}, d/df_j,
+    d/df_{j+1} arrays.
+    """
     diff = np.diff(f)
     a, b = np.concatenate(([0.0], diff)), np.concatenate((diff, [0.0]))
-    s_up, up_a, up_b = _upwind_biased(a, b)
-    s_dn, dn_b, dn_a = _upwind_biased(b, a)
+    same = a * b > 0.0
+    m = np.where(same, np.maximum(np.abs(a), np.abs(b)), 1.0)
+    sa, sb = np.where(same, a / m, 1.0), np.where(same, b / m, 1.0)
+    c_up, c_dn = (a + 2.0 * b) / 3.0, (b + 2.0 * a) / 3.0
+    if derivatives:
+        L, L_a, L_b = smooth_limiter_gradient(sa, sb)
+        L_a, L_b = same * L_a / m, same * L_b / m
+    else:
+        L = smooth_limiter(sa, sb)
+    L = same * L
+    s_up, s_dn = c_up * L, c_dn * L
     base, base_wall, base_inner = wall_slope(f[0], f[1])
     top, top_wall, top_inner = wall_slope(f[-1], f[-2])
     s_up[0], s_dn[-1] = base, -top
     if not derivatives:
         return s_up, s_dn
+    up_a, up_b = L / 3.0 + c_up * L_a, 2.0 * L / 3.0 + c_up * L_b
+    dn_a, dn_b = 2.0 * L / 3.0 + c_dn * L_a, L / 3.0 + c_dn * L_b
     up = [-up_a, up_a - up_b, up_b]
     dn = [-dn_a, dn_a - dn_b, dn_b]
     up[1][0], up[2][0] = base_wall, base_inner

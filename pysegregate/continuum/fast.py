@@ -4,7 +4,8 @@ The readable numpy implementation (:mod:`~.discretisation`, :mod:`~.timestep`) i
 *reference path*; this module runs the same algorithm as numba kernels.
 
 *Shared* (one source: plain functions of the reference modules, jit-compiled here): the
-wall-cell slope (:func:`~.discretisation.wall_slope`, :func:`~.discretisation.wall_damping`);
+face-offset limiter (:func:`~.discretisation.smooth_limiter` and its gradient); the wall-cell
+slope (:func:`~.discretisation.wall_slope`, :func:`~.discretisation.wall_damping`);
 every step-control decision of :mod:`~.timestep` (the Newton verdict and its convergence
 constant, landing on output times and t_end, the underflow test, the step-size factors after a
 rejection and an acceptance, the first trial step, the round-off cap); its elementwise stage
@@ -62,7 +63,7 @@ from pysegregate.continuum.closures import (
     ParticleForceSegregation,
     ShearRateDiffusion,
 )
-from pysegregate.continuum.discretisation import BOUND_TOL, wall_damping, wall_slope
+from pysegregate.continuum.discretisation import BOUND_TOL, smooth_limiter, smooth_limiter_gradient, wall_damping, wall_slope
 from pysegregate.continuum.flow import QuasiSteadyFlow
 
 __all__ = ["fast_model", "integrate_fast"]
@@ -87,6 +88,7 @@ _SOURCE_STAMP = _source_stamp()
 # the functions shared with the reference path, compiled from its source (see the module notes)
 _jit = njit(**_JIT)
 _wall_slope, _wall_damping = _jit(wall_slope), _jit(wall_damping)
+_limiter, _limiter_gradient = _jit(smooth_limiter), _jit(smooth_limiter_gradient)
 _newton_verdict, _step_end, _underflow = _jit(ts.newton_verdict), _jit(ts.step_end), _jit(ts.underflow)
 _shrink_after_error, _growth_after_step = _jit(ts.shrink_after_error), _jit(ts.growth_after_step)
 _initial_step, _roundoff_cap = _jit(ts.initial_step), _jit(ts.roundoff_cap)
@@ -189,47 +191,41 @@ def _face_closures(f, model):
 
 
 @njit(**_JIT)
-def _upwind_biased(up, down):
-    """Scalar :func:`~.discretisation._upwind_biased`: (s, ds/dup, ds/ddown)."""
-    if not up * down > 0.0:
-        return 0.0, 0.0, 0.0
-    m = max(abs(up), abs(down))
-    a, b = up / m, down / m
-    p, q = a * b, a * a + b * b
-    num, den = 2.0 * p * q, q * q - 2.0 * p * q + 4.0 * p * p
-    lim = num / den
-    dnum_a, dnum_b = 2.0 * b * q + 4.0 * a * p, 2.0 * a * q + 4.0 * b * p
-    dden_a = 4.0 * a * q - 2.0 * b * q - 4.0 * a * p + 8.0 * p * b
-    dden_b = 4.0 * b * q - 2.0 * a * q - 4.0 * b * p + 8.0 * p * a
-    dl_a = (dnum_a * den - num * dden_a) / (den * den) / m
-    dl_b = (dnum_b * den - num * dden_b) / (den * den) / m
-    c = (up + 2.0 * down) / 3.0
-    return c * lim, lim / 3.0 + c * dl_a, 2.0 * lim / 3.0 + c * dl_b
-
-
-@njit(**_JIT)
-def _slopes(f, w, dw, d, dd, dy):
-    """Face offsets (s_up, s_dn) per cell and their derivatives (d/df_{j-1}, d/df_j, d/df_{j+1},
-    rows 0-2 of ``up`` and ``dn``), as ``SegregationOperator._slopes``."""
+def _offsets(f, w, dw, d, dd, dy, derivatives):
+    """Face offsets (s_up, s_dn) per cell, as ``SegregationOperator._slopes``; with
+    ``derivatives`` also d/df_{j-1}, d/df_j, d/df_{j+1} of each (rows 0-2 of ``up`` and ``dn``;
+    otherwise these have no columns)."""
     n = f.size
     s_up, s_dn = np.zeros(n), np.zeros(n)
-    up, dn = np.zeros((3, n)), np.zeros((3, n))
+    cols = n if derivatives else 0
+    up, dn = np.zeros((3, cols)), np.zeros((3, cols))
     for j in range(1, n - 1):
         a, b = f[j] - f[j - 1], f[j + 1] - f[j]
-        s_up[j], up_a, up_b = _upwind_biased(a, b)
-        s_dn[j], dn_b, dn_a = _upwind_biased(b, a)
-        up[0, j], up[1, j], up[2, j] = -up_a, up_a - up_b, up_b
-        dn[0, j], dn[1, j], dn[2, j] = -dn_a, dn_a - dn_b, dn_b
+        if not a * b > 0.0:
+            continue
+        m = max(abs(a), abs(b))
+        c_up, c_dn = (a + 2.0 * b) / 3.0, (b + 2.0 * a) / 3.0
+        if derivatives:
+            lim, lim_a, lim_b = _limiter_gradient(a / m, b / m)
+            lim_a, lim_b = lim_a / m, lim_b / m
+            up_a, up_b = lim / 3.0 + c_up * lim_a, 2.0 * lim / 3.0 + c_up * lim_b
+            dn_a, dn_b = 2.0 * lim / 3.0 + c_dn * lim_a, lim / 3.0 + c_dn * lim_b
+            up[0, j], up[1, j], up[2, j] = -up_a, up_a - up_b, up_b
+            dn[0, j], dn[1, j], dn[2, j] = -dn_a, dn_a - dn_b, dn_b
+        else:
+            lim = _limiter(a / m, b / m)
+        s_up[j], s_dn[j] = c_up * lim, c_dn * lim
     base, base_wall, base_inner = _wall_slope(f[0], f[1])
     top, top_wall, top_inner = _wall_slope(f[n - 1], f[n - 2])
     top, top_wall, top_inner = -top, -top_wall, -top_inner
     chi_b, dchi_b = _wall_damping(w[0], dw[0], d[0], dd[0], dy)
     chi_t, dchi_t = _wall_damping(w[n - 2], dw[n - 2], d[n - 2], dd[n - 2], dy)
     s_up[0], s_dn[n - 1] = chi_b * base, chi_t * top
-    up[1, 0] = chi_b * base_wall + 0.5 * dchi_b * base
-    up[2, 0] = chi_b * base_inner + 0.5 * dchi_b * base
-    dn[1, n - 1] = chi_t * top_wall + 0.5 * dchi_t * top
-    dn[0, n - 1] = chi_t * top_inner + 0.5 * dchi_t * top
+    if derivatives:
+        up[1, 0] = chi_b * base_wall + 0.5 * dchi_b * base
+        up[2, 0] = chi_b * base_inner + 0.5 * dchi_b * base
+        dn[1, n - 1] = chi_t * top_wall + 0.5 * dchi_t * top
+        dn[0, n - 1] = chi_t * top_inner + 0.5 * dchi_t * top
     return s_up, s_dn, up, dn
 
 
@@ -239,7 +235,7 @@ def _rhs(f, model, out):
     dy = model[0]
     n = f.size
     w, dw, d, dd = _face_closures(f, model)
-    s_up, s_dn = _slopes(f, w, dw, d, dd, dy)[:2]
+    s_up, s_dn = _offsets(f, w, dw, d, dd, dy, False)[:2]
     inv = 1.0 / dy
     below = 0.0  # flux through the face below the current cell
     for i in range(n - 1):
@@ -257,7 +253,7 @@ def _jacobian(f, model):
     dy = model[0]
     n = f.size
     w, dw, d, dd = _face_closures(f, model)
-    s_up, s_dn, up, dn = _slopes(f, w, dw, d, dd, dy)
+    s_up, s_dn, up, dn = _offsets(f, w, dw, d, dd, dy, True)
     ab = np.zeros((5, n))
     dy2 = dy**2
     for i in range(n - 1):
