@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import resource
@@ -108,12 +109,13 @@ def log_seconds(log: Path) -> tuple[float, float]:
 
     The loop time is the time steps without start-up, reading the restart and the setup (what a
     run of hours spends its time on); the pair time is the ``Pair`` row of the timing breakdown
-    (average over the ranks), the part the contact model changes.
+    (average over the ranks), the part the contact model changes; NaN when a run printed no
+    breakdown (the driver's ``run ... post no`` chunks).
     """
     text = log.read_text()
-    loop = sum(float(m.group(1)) for m in re.finditer(r"^Loop time of (\S+) on", text, re.MULTILINE))
-    pair = sum(float(m.group(1)) for m in re.finditer(r"^Pair\s+\|\s+\S+\s+\|\s+(\S+)", text, re.MULTILINE))
-    return loop, pair
+    loops = [float(m.group(1)) for m in re.finditer(r"^Loop time of (\S+) on", text, re.MULTILINE)]
+    pairs = [float(m.group(1)) for m in re.finditer(r"^Pair\s+\|\s+\S+\s+\|\s+(\S+)", text, re.MULTILINE)]
+    return sum(loops), (sum(pairs) if len(pairs) == len(loops) else math.nan)
 
 
 def timed(cmd: list[str], cwd: Path) -> tuple[float, float, float, float]:
