@@ -106,7 +106,7 @@ def test_steady_logistic_second_order():
     assert np.all(orders(errors) > 1.9), errors
 
 
-@pytest.mark.parametrize("initial, tolerance", [("mixed", 2e-5), ("lnb", 1e-4), ("snb", 5e-5)])
+@pytest.mark.parametrize("initial, tolerance", [("mixed", 1.5e-5), ("lnb", 1e-4), ("snb", 5e-5)])
 def test_cole_hopf_transients(initial, tolerance):
     # Pe = 20; outputs at tau = q t / H = 0.6, 1.5; stated tolerance = max error at 200 cells
     # (the van Leer slopes gave 1.7e-5, 1.5e-4, 8.7e-5). Tight rtol: the time error would blur
