@@ -137,22 +137,23 @@ def unit_mixed_scene(pe, cells, times):
     }
 
 
+def unit_mixed_errors(pe, cells, times, bound_tol=0.0):
+    """|f - exact| of :func:`unit_mixed_scene` per output time and cell (Cole-Hopf cell averages),
+    after checking the bounds (within ``bound_tol``) and the mass at every output."""
+    f = solve(unit_mixed_scene(pe, cells, times)).f_L.values
+    assert f.min() >= -bound_tol and f.max() <= 1.0 + bound_tol
+    np.testing.assert_allclose(f.mean(axis=1), 0.7, rtol=0, atol=1e-12)
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    return np.array([np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600))
+                     for k, t in enumerate(times)])
+
+
 def test_wall_cells_are_second_order_in_the_max_norm():
     # constant model q = 1, H = 1, D = 1 / 60 (Pe = 60), mixed start at f_L = 0.7: the boundary
     # layers at the base and the surface are a few cells thick at t = 0.05. With a zero slope in
     # the wall cells their error was 4.8e-3 at 200 cells (the neighbours' 1.1e-4), order ~1.6.
     pe, times = 60.0, [0.05, 0.1, 0.25, 1.0]
-    errors = []
-    for cells in (100, 200):
-        ds = solve(unit_mixed_scene(pe, cells, times))
-        f = ds.f_L.values
-        assert f.min() >= 0.0 and f.max() <= 1.0
-        np.testing.assert_allclose(f.mean(axis=1), 0.7, rtol=0, atol=1e-12)
-        edges = np.linspace(0.0, 1.0, cells + 1)
-        errors.append(max(
-            np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600)).max()
-            for k, t in enumerate(times)
-        ))
+    errors = [unit_mixed_errors(pe, cells, times).max() for cells in (100, 200)]
     # the wall slope b d / (|b| + d) gave 2.9e-3 and 9.4e-4 (docs/numerics.md)
     assert errors[-1] <= 7e-4, errors
     assert orders(errors)[0] > 2.0, errors
@@ -163,12 +164,7 @@ def test_wall_cells_in_a_steep_boundary_layer():
     # f_L = 0.57 to 0.20 over the first five cells. The wall slope b d / (|b| + d) cut the wall
     # cell's slope by 28 % there, an error of 3.0e-3 in the wall cell; b d / hypot(b, d): 9.3e-4,
     # in an inner cell.
-    pe, cells, times = 100.0, 200, [0.05, 0.1]
-    f = solve(unit_mixed_scene(pe, cells, times)).f_L.values
-    edges = np.linspace(0.0, 1.0, cells + 1)
-    errors = np.array([np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600))
-                       for k, t in enumerate(times)])
-    assert f.min() >= 0.0 and f.max() <= 1.0
+    errors = unit_mixed_errors(100.0, 200, [0.05, 0.1])
     assert errors.max() <= 1e-3, errors.max(axis=1)
     assert errors[:, [0, -1]].max() <= 7e-4, errors[:, [0, -1]]  # the wall cells: 3.0e-3 before
 
@@ -177,17 +173,9 @@ def test_pe_100_on_200_cells_within_1e_3_from_t_005_to_steady():
     # The steady front at cell Peclet 0.5 is where the error peaks (van Leer's slopes: 1.9e-3 at
     # the front's foot); the kappa = 1/3 face values leave 8.0e-4. The observed max-norm order,
     # wall cells included, approaches 2 on finer grids: 1.44 (200 -> 400), 1.78, 1.90 (-> 1600).
-    pe, times = 100.0, [0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
-    errors = []
-    for cells in (200, 800, 1600):
-        f = solve(unit_mixed_scene(pe, cells, times)).f_L.values
-        assert f.min() >= -1e-12 and f.max() <= 1.0 + 1e-12  # the round-off of the banded solves
-        np.testing.assert_allclose(f.mean(axis=1), 0.7, rtol=0, atol=1e-12)
-        edges = np.linspace(0.0, 1.0, cells + 1)
-        errors.append(max(
-            np.abs(f[k] - cole_hopf_cell_averages(edges, t, pe, 1.0 / pe, 0.7, "mixed", 600)).max()
-            for k, t in enumerate(times)
-        ))
+    # Near the steady state the banded solves' round-off puts f up to 1e-12 above 1.
+    times = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
+    errors = [unit_mixed_errors(100.0, cells, times, bound_tol=1e-12).max() for cells in (200, 800, 1600)]
     assert errors[0] <= 1e-3, errors
     assert np.log2(errors[1] / errors[2]) > 1.85, errors
 
