@@ -201,7 +201,7 @@ class SegregationOperator:
         shape = mean.shape
         return tuple(np.broadcast_to(np.asarray(x, dtype=float), shape) for x in (w, dw, d, dd))
 
-    def _slopes(self, f, closures, derivatives: bool):
+    def _damped_offsets(self, f, closures, derivatives: bool):
         """:func:`_offsets` with the wall cells weighted by :func:`wall_damping`."""
         out = _offsets(f, derivatives)
         s_up, s_dn = out[0], out[1]
@@ -223,7 +223,7 @@ class SegregationOperator:
     def face_flux(self, f: np.ndarray, state: FlowState | None) -> np.ndarray:
         """Total upward flux of the large species at the interior faces, shape (cells - 1,)."""
         closures = self._closures(f, state)
-        lower, upper = self._reconstruct(f, self._slopes(f, closures, False))
+        lower, upper = self._reconstruct(f, self._damped_offsets(f, closures, False))
         w, _, d, _ = closures
         return w * lower * (1.0 - upper) - (d / self.grid.dy) * (f[1:] - f[:-1])
 
@@ -243,7 +243,7 @@ class SegregationOperator:
         n = f.size
         closures = self._closures(f, state)
         w, dw, d, dd = closures
-        s_up, s_dn, up, dn = self._slopes(f, closures, True)
+        s_up, s_dn, up, dn = self._damped_offsets(f, closures, True)
         lower, upper = self._reconstruct(f, (s_up, s_dn))
         grad = (f[1:] - f[:-1]) / dy
         # dF_i/df through the reconstructed states, the face-mean composition and the gradient

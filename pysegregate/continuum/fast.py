@@ -63,7 +63,13 @@ from pysegregate.continuum.closures import (
     ParticleForceSegregation,
     ShearRateDiffusion,
 )
-from pysegregate.continuum.discretisation import BOUND_TOL, smooth_limiter, smooth_limiter_gradient, wall_damping, wall_slope
+from pysegregate.continuum.discretisation import (
+    BOUND_TOL,
+    smooth_limiter,
+    smooth_limiter_gradient,
+    wall_damping,
+    wall_slope,
+)
 from pysegregate.continuum.flow import QuasiSteadyFlow
 
 __all__ = ["fast_model", "integrate_fast"]
@@ -192,7 +198,7 @@ def _face_closures(f, model):
 
 @njit(**_JIT)
 def _offsets(f, w, dw, d, dd, dy, derivatives):
-    """Face offsets (s_up, s_dn) per cell, as ``SegregationOperator._slopes``; with
+    """Face offsets (s_up, s_dn) per cell, as ``SegregationOperator._damped_offsets``; with
     ``derivatives`` also d/df_{j-1}, d/df_j, d/df_{j+1} of each (rows 0-2 of ``up`` and ``dn``;
     otherwise these have no columns)."""
     n = f.size
