@@ -1,4 +1,4 @@
-"""pysegregate: size segregation of bidisperse granular mixtures in chute flows.
+"""pysegregate: size segregation of granular mixtures in chute flows.
 
 Lengths are in small-particle diameters d, times in sqrt(d/g). The names below are imported on
 first use, so that importing the package (and starting the command line) loads neither the
@@ -7,10 +7,10 @@ schema validator nor the numerical libraries.
 
 import importlib
 
-__all__ = ["SceneError", "load_scene", "validate_scene", "solve"]
+__all__ = ["Scene", "SceneError", "load_scene", "validate_scene", "solve"]
 __version__ = "0.1.0"
 
-_HOMES = {"SceneError": "pysegregate.scene", "load_scene": "pysegregate.scene",
+_HOMES = {"Scene": "pysegregate.scene", "SceneError": "pysegregate.scene", "load_scene": "pysegregate.scene",
           "validate_scene": "pysegregate.scene", "solve": "pysegregate.continuum.solve"}
 
 

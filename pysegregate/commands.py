@@ -26,8 +26,12 @@ def _validate(args: argparse.Namespace) -> int:
     if args.show:
         print(dump_scene(scene), end="")
     else:
-        mixture = scene["mixture"]
-        print(f"{args.scene}: valid scene (size ratio {mixture['size_ratio']}, large fraction {mixture['f_large']}, "
-              f"initial {mixture['initial'] if isinstance(mixture['initial'], str) else 'profile'}); "
+        mixture = scene.mixture
+        if mixture.is_binary:
+            what = f"size ratio {mixture.size_ratio}, large fraction {mixture.f_large}"
+        else:
+            what = "species " + ", ".join(f"{s.name} (d {s.diameter:g}, density {s.density:g}, fraction {s.fraction:.4g})"
+                                          for s in mixture.species)
+        print(f"{args.scene}: valid scene ({what}, initial {mixture.start}); "
               f"checked for: {', '.join(stages) or 'no stage'}")
     return 0

@@ -79,14 +79,19 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     check_output(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        raise OSError(f"cannot write {path}: {exc.strerror or exc}") from None
     os.close(fd)
     tmp = Path(tmp)
     tmp.chmod(0o666 & ~_umask())  # mkstemp makes it private; give it the usual permissions
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as exc:  # name the user's file, not the temporary one
+        raise OSError(f"cannot write {path}: {exc.strerror or exc}") from None
     finally:
         tmp.unlink(missing_ok=True)
 
@@ -111,7 +116,8 @@ def check_output(path: str | Path, kind: str = "file") -> Path:
     ------
     ValueError
         Naming the path and what is wrong with it: it is a directory (or not one), it is not a
-        regular file, a parent is a file, or the nearest existing parent is not writable.
+        regular file, a parent is a file, or no file can be created in the nearest existing
+        folder (permissions, a read-only or special file system).
     """
     path = Path(path)
     if kind == "file" and path.is_dir():
@@ -121,13 +127,19 @@ def check_output(path: str | Path, kind: str = "file") -> Path:
     if kind == "file" and path.exists() and not stat.S_ISREG(path.stat().st_mode):
         raise ValueError(f"output {path} exists and is not a regular file (a FIFO, socket or device); "
                          "refusing to replace it")
-    parent = path.parent
+    parent = path if kind == "directory" else path.parent
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
         raise ValueError(f"output {path}: {parent} is a file, not a directory")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ValueError(f"output {path}: directory {parent} is not writable")
+    try:  # what access() cannot tell: a read-only or special file system (root passes access())
+        fd, probe = tempfile.mkstemp(prefix=".pysegregate-write-test.", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ValueError(f"output {path}: cannot create files in {parent} ({exc.strerror or exc})") from None
     return path
 
 
@@ -137,13 +149,19 @@ def _umask() -> int:
     return mask
 
 
+def _is_text(var) -> bool:
+    """Whether a variable holds strings (CF: a label needs no ``units``)."""
+    return var.dtype.kind in "USO"
+
+
 def check_attrs(ds: xr.Dataset) -> None:
-    """Raise ``ValueError`` if a variable or coordinate lacks ``units`` or ``long_name``."""
-    missing = [
-        f"{name} ({', '.join(a for a in ('units', 'long_name') if a not in var.attrs)})"
-        for name, var in {**ds.coords, **ds.data_vars}.items()
-        if not {"units", "long_name"} <= set(var.attrs)
-    ]
+    """Raise ``ValueError`` if a variable or coordinate lacks ``units`` (numbers only) or ``long_name``."""
+    missing = []
+    for name, var in {**ds.coords, **ds.data_vars}.items():
+        wanted = ("long_name",) if _is_text(var) else ("units", "long_name")
+        absent = [a for a in wanted if a not in var.attrs]
+        if absent:
+            missing.append(f"{name} ({', '.join(absent)})")
     if missing:
         raise ValueError(f"variables lack CF attributes: {missing}")
 
@@ -160,7 +178,7 @@ def _cf_dataset(ds: xr.Dataset, title: str, source: str) -> xr.Dataset:
 
     out = ds.copy()
     for name, var in {**out.coords, **out.data_vars}.items():
-        symbol = var.attrs["units"]
+        symbol = var.attrs.get("units")
         if symbol in SCALED_UNITS:
             var.attrs.update(units="1", units_scale=f"{symbol} ({SCALED_UNITS[symbol]})")
         if name in out.coords:
@@ -207,7 +225,10 @@ def write_netcdf(ds: xr.Dataset, path: str | Path, title: str | None = None, sou
     """
     check_attrs(ds)
     out = _cf_dataset(ds, title or str(ds.attrs.get("title", "pysegregate output")), source)
-    encoding = {name: COMPRESSION for name in out.variables} if compress else None
+    encoding = None
+    if compress:  # (an encoding given here replaces the variables' own: keep coordinates without fill)
+        encoding = {name: {**({} if _is_text(var) else COMPRESSION), **({"_FillValue": None} if name in out.coords else {})}
+                    for name, var in out.variables.items()}
     with atomic_path(path) as tmp:
         out.to_netcdf(tmp, engine=NETCDF_ENGINE, encoding=encoding)
     return Path(path)
@@ -298,6 +319,22 @@ def _construct_mapping(loader: YAMLLoader, node: yaml.MappingNode, deep: bool = 
 YAMLLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+def _text(path: Path) -> str:
+    """The UTF-8 text of ``path``; ValueError naming the file, with a hint at the encoding it has."""
+    raw = path.read_bytes()
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ValueError(f"{path} is UTF-16 text (it starts with a UTF-16 byte-order mark); save it as UTF-8")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        if b"\x00" in raw[:1024]:
+            raise ValueError(f"{path} is not UTF-8 text (byte {exc.start}: {exc.reason}; it holds NUL bytes: "
+                             "a binary file, or UTF-16/32 text without a byte-order mark)") from None
+        raise ValueError(
+            f"{path} is not UTF-8 text (byte {exc.start}: {exc.reason}): it is probably Latin-1 or another "
+            "8-bit encoding; save it as UTF-8 (e.g. iconv -f latin1 -t utf-8)") from None
+
+
 def read_yaml(path: str | Path) -> Any:
     """Read a YAML file with :class:`YAMLLoader`.
 
@@ -306,14 +343,17 @@ def read_yaml(path: str | Path) -> Any:
     FileNotFoundError
         If ``path`` is not a file.
     ValueError
-        If it is not UTF-8 text or not valid YAML; the message names the file (and the line).
+        If it is not UTF-8 text (with a hint at the encoding it seems to have) or not valid YAML;
+        the message names the file, and the line and column of a YAML error.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path} does not exist" + (" (it is a directory)" if path.is_dir() else ""))
+    text = _text(path)
     try:
-        return yaml.load(path.read_text(encoding="utf-8"), Loader=YAMLLoader)
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path} is not UTF-8 text (byte {exc.start}: {exc.reason}); is it a binary file?") from None
+        return yaml.load(text, Loader=YAMLLoader)
     except yaml.YAMLError as exc:
-        raise ValueError(f"{path} is not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = " ".join(filter(None, [getattr(exc, "context", None), getattr(exc, "problem", None)])) or str(exc)
+        raise ValueError(f"{path}{where}: not valid YAML: {problem}") from None

@@ -135,7 +135,7 @@ def test_yaml_numbers_follow_yaml_1_2_and_duplicates_are_refused(tmp_path):
                                "i": "1e5", "j": 1.5}
     assert isinstance(read_yaml(path)["d"], int)
     path.write_text("a: 1\nb:\n  c: 2\n  c: 3\n")
-    with pytest.raises(ValueError, match=r"a.yaml is not valid YAML: .*duplicated key 'c' on line 4 \(first given on line 3\)"):
+    with pytest.raises(ValueError, match=r"a.yaml, line 4, column 3: not valid YAML: .*duplicated key 'c' on line 4 \(first given on line 3\)"):
         read_yaml(path)
 
 
@@ -144,6 +144,9 @@ def test_every_unit_the_package_writes_is_scaled_or_a_udunits_unit():
     from pysegregate.study.errors import ERROR_COLUMNS
 
     for name, (symbol, _) in {**VARIABLES, **ERROR_COLUMNS}.items():
+        if symbol is None:  # a label (the species names): CF asks no units of strings
+            assert name == "species"
+            continue
         if symbol not in SCALED_UNITS:  # then it must mean in UDUNITS what it means here
             assert symbol in ("1", "s"), f"{name}: unit {symbol!r} is neither scaled nor a plain unit"
             assert cf_units.Unit(symbol).is_dimensionless() == (symbol == "1")

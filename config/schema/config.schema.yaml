@@ -13,14 +13,33 @@ properties:
   sweep:
     description: >
       The scenes to run, as a list of blocks; each block is the full product size_ratios x initial x
-      f_large x angles_deg. A scene listed by two blocks runs once.
+      f_large x angles_deg (binary mixtures) or mixtures x initial x angles_deg (any species). A
+      scene listed by two blocks runs once.
     type: array
     minItems: 1
     items:
       type: object
       additionalProperties: false
-      required: [size_ratios, initial, f_large, angles_deg]
+      oneOf:
+        - required: [size_ratios, initial, f_large, angles_deg]
+          not: {required: [mixtures]}
+        - required: [mixtures, initial, angles_deg]
+          not: {anyOf: [{required: [size_ratios]}, {required: [f_large]}]}
       properties:
+        mixtures:
+          description: >
+            Named mixtures of the block (instead of size_ratios and f_large): each a name, which
+            starts the scene ids (ternary_mixed_th25), and its species as in a scene's
+            mixture.species.
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, species]
+            properties:
+              name: {description: Name of the mixture (the start of its scene ids)., type: string, pattern: "^[a-z][a-z0-9-]*$", maxLength: 40}
+              species: {$ref: "scene.schema.yaml#/properties/mixture/properties/species"}
         size_ratios:
           description: Size ratios r = d_L / d of the block (each 1 <= r <= 10).
           type: array
@@ -28,14 +47,16 @@ properties:
           uniqueItems: true
           items: {$ref: "scene.schema.yaml#/properties/mixture/properties/size_ratio"}
         initial:
-          description: Initial configurations of the block (lnb, snb, mixed).
+          description: >
+            Initial configurations of the block: lnb (large near base), snb (small near base),
+            mixed, or a list of species names from the base up (blocks of mixtures).
           type: array
           minItems: 1
           uniqueItems: true
           items:
-            description: lnb (large near base), snb (small near base) or mixed.
-            type: string
-            enum: [lnb, snb, mixed]
+            oneOf:
+              - {type: string, enum: [lnb, snb, mixed]}
+              - {type: array, minItems: 2, items: {type: string}}
         f_large:
           description: Mean large-species volume fractions of the block (each 0 < f_L < 1).
           type: array
@@ -64,6 +85,15 @@ properties:
             Scene sections for the scenes of this block only, merged key by key over the shared
             `scene` (e.g. `scene: {dem: {run_time: 3000}}` for a slowly segregating size ratio).
           $ref: "#/properties/scene"
+        tag:
+          description: >
+            Label of a variant of the block's sweep points (e.g. `ramp` for another flow start),
+            appended to their scene ids (r2_fL0.5_lnb_th25_ramp), so that one config can hold the
+            same points with different scene sections. Held-out fits use only scenes of the same
+            size ratio and tag.
+          type: string
+          pattern: "^[a-z0-9][a-z0-9-]*$"
+          maxLength: 40
         fields_from:
           description: >
             Where the reduced DEM fields (results/<scene-id>/fields.nc) of the block's scenes come
@@ -75,8 +105,9 @@ properties:
           default: dem
   data_dir:
     description: >
-      Folder of reference fields (<scene-id>.nc, as pysegregate.data.pack writes them) for the
-      blocks with `fields_from: data`; null: the ones shipped with the package (data/).
+      Folder of reference fields (<scene-id>.nc, as pysegregate.data.pack writes them): where the
+      blocks with `fields_from: data` read them and where `ship_data` writes them; null: the
+      current campaign's, shipped with the package (data/).
     type: [string, "null"]
     default: null
   scene:

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 $id: scene.schema.yaml
 title: pysegregate scene
 description: >
-  One scene: a bidisperse layer of height H on a chute at angle theta. Lengths are in small-particle
+  One scene: a layer of a granular mixture of height H on a chute at angle theta. Lengths are in small-particle
   diameters d, times in sqrt(d/g), stresses in m g / d^2 (small-particle mass m). Sections with a
   `model` key are closures: the named model's parameters are listed under `x-models`, and a
   parameter that the chosen model does not use is an error.
@@ -13,33 +13,64 @@ properties:
   name:
     description: Free-form label of the scene (used in logs and file attributes).
     type: string
+  schema_version:
+    description: >
+      Version of this schema the scene is written for. 1 (the default) is the version this
+      pysegregate reads; a scene for a newer version is refused as such.
+    type: integer
+    minimum: 1
+    maximum: 1
+    default: 1
   mixture:
-    description: The two species and how they start.
+    description: >
+      The species and how they start: a binary mixture of equal densities by size_ratio and
+      f_large (the species `small`, diameter 1, and `large`), or any mixture by species; not both.
     type: object
     additionalProperties: false
-    required: [size_ratio, f_large]
     properties:
       size_ratio:
-        description: Diameter ratio r = d_L / d of large to small particles.
+        description: Diameter ratio r = d_L / d of large to small particles (binary form).
         type: number
         minimum: 1
         maximum: 10
       f_large:
-        description: Mean volume fraction of the large species among the solids.
+        description: Mean volume fraction of the large species among the solids (binary form).
         type: number
         exclusiveMinimum: 0
         exclusiveMaximum: 1
+      species:
+        description: >
+          The species, two or more: names unique; diameters in d, the smallest species' diameter
+          (so the smallest is 1); densities relative to the first species' material density (so
+          the first is 1); fractions by solid volume, summing to 1 (within 1e-9).
+        type: array
+        minItems: 2
+        maxItems: 16
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, diameter, density, fraction]
+          properties:
+            name: {description: Name of the species (a coordinate value in the netCDF files)., type: string, pattern: "^[A-Za-z][A-Za-z0-9_-]*$", maxLength: 32}
+            diameter: {description: Grain diameter in d (the smallest species' diameter)., type: number, exclusiveMinimum: 0, maximum: 10}
+            density: {description: Material density relative to the first species'., type: number, exclusiveMinimum: 0, maximum: 100}
+            fraction: {description: Mean volume fraction among the solids., type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       initial:
         description: >
-          Initial arrangement: lnb (large near base), snb (small near base), mixed (uniform), or a
-          list of f_L values at equally spaced heights from the base to the surface (continuum only;
-          its mean must equal f_large).
+          Initial arrangement: mixed (uniform); a list of species names from the base up, each once
+          (a stratified start: layer after layer); lnb (large near base) and snb (small near base),
+          the binary shorthands for [large, small] and [small, large]; or, for a binary mixture, a
+          list of f_L values at equally spaced heights from the base to the surface (continuum
+          only; its mean must equal f_large).
         default: mixed
         oneOf:
           - enum: [lnb, snb, mixed]
           - type: array
             minItems: 2
             items: {type: number, minimum: 0, maximum: 1}
+          - type: array
+            minItems: 2
+            items: {type: string}
   flow:
     description: The chute and the layer.
     type: object
@@ -160,11 +191,18 @@ properties:
           E: {description: Asymmetry coefficient (published 2.0957)., type: number, minimum: 0, default: 2.0957}
       constant:
         description: >
-          Gray & Thornton (2005), v_seg = q (1 - f_L) with constant q in sqrt(g d); q must be 0 at
-          size_ratio = 1.
-        required: [q]
+          Gray & Thornton (2005), v_seg = q (1 - f_L) with constant q in sqrt(g d) (binary; q must be
+          0 at size_ratio = 1); or, for any mixture, a drift velocity w_i per species, the flux of
+          species i relative to the mixture being f_i (w_i - sum_j f_j w_j) (Gray & Ancey 2011).
+          Give q or velocity.
+        x-one-of: [q, velocity]
         properties:
-          q: {description: Percolation velocity scale q., type: number, minimum: 0}
+          q: {description: Percolation velocity scale q (binary mixtures)., type: [number, "null"], minimum: 0, default: null}
+          velocity:
+            description: Drift velocity w_i in sqrt(g d) of every species, by name (only differences matter).
+            type: [object, "null"]
+            additionalProperties: {type: number}
+            default: null
   diffusion:
     description: Diffusivity closure.
     type: object

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from pysegregate.scene import scene_from_text
 from pysegregate.io import atomic_path
 from pysegregate.reduce import write_dump
 
@@ -69,11 +70,9 @@ def write_synthetic_run(field: xr.Dataset, folder: str | Path, box: float, frame
     dt : float
         Nominal time step (frame steps are ``time / dt``).
     """
-    import yaml
-
-    scene = yaml.safe_load(field.attrs["scene"])
-    ratio, f_large = scene["mixture"]["size_ratio"], scene["mixture"]["f_large"]
-    height, phi = scene["flow"]["height"], scene["flow"]["phi"]
+    scene = scene_from_text(field.attrs["scene"])
+    ratio, f_large = scene.mixture.size_ratio, scene.mixture.f_large
+    height, phi = scene.flow.height, scene.flow.phi
     n_small, n_large = grain_counts(box * box, height, phi, ratio, f_large)
     rng = np.random.default_rng(seed)
     n = n_small + n_large
@@ -100,7 +99,7 @@ def write_synthetic_run(field: xr.Dataset, folder: str | Path, box: float, frame
 
     with atomic_path(folder / "flow.dump") as tmp:
         write_dump(tmp, frames(), fmt="%.6g")
-    metadata = {"scene": scene, "dump_files": ["flow.dump"], "dump_columns": ["id", "type", "radius", "x", "y", "z", "vx", "vy", "vz"],
+    metadata = {"scene": scene.to_dict(), "dump_files": ["flow.dump"], "dump_columns": ["id", "type", "radius", "x", "y", "z", "vx", "vy", "vz"],
                 "base_top": BASE_TOP, "tilt_step": 0, "dt": dt, "diameters": {"1": 1.0, "2": ratio},
                 "counts": {"1": n_small, "2": n_large}, "layer_height": height, "lammps_version": "synthetic (pysegregate.study)",
                 "synthetic": {"seed": seed, "persistence": persistence, "box": box}}
