@@ -27,8 +27,8 @@ def paper_scene(size_ratio=1.5, f_large=0.5, initial="lnb", **continuum):
     }
 
 
-def assert_physical(ds, f_large):
-    """Bounds, conservation and finiteness at every output time."""
+def assert_physical(ds, f_large, height=H):
+    """Bounds, conservation and finiteness at every output time (a layer of ``height``)."""
     f = ds.f_L.values
     assert np.all(np.isfinite(f))
     assert f.min() >= -BOUND_TOL and f.max() <= 1.0 + BOUND_TOL, (f.min(), f.max())
@@ -36,7 +36,7 @@ def assert_physical(ds, f_large):
     assert np.all(np.isfinite(ds.y_com_L.values)) and np.all(np.isfinite(ds.y_com_S.values))
     # the two centres of mass average to the layer's (H / 2), weighted by the volume fractions
     np.testing.assert_allclose(
-        f_large * ds.y_com_L.values + (1 - f_large) * ds.y_com_S.values, H / 2, rtol=1e-12
+        f_large * ds.y_com_L.values + (1 - f_large) * ds.y_com_S.values, height / 2, rtol=1e-12
     )
 
 

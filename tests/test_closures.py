@@ -1,6 +1,7 @@
 """Segregation closures: no segregation for equal sizes, exact derivatives, the published limits,
 the zero-flux steady states of the empirical closures, refusals, and the numpy fall-back."""
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -56,7 +57,7 @@ def test_equal_sizes_do_not_segregate(model, momentum):
     mixed = solve(scene(1.0, MODELS[model], momentum=momentum))
     f = mixed.f_L.values
     assert np.ptp(f, axis=1).max() < 1e-14 and np.abs(f - 0.4).max() < 1e-13  # uniform to round-off
-    closure = segregation_closure(scene(1.0, MODELS[model]))
+    closure = segregation_closure(scene(1.0, MODELS[model]), Grid(10.0, 40))
     faces = Grid(10.0, 40).faces
     state = FlowState(np.full(faces.size, 0.3), np.linspace(3.0, 0.1, faces.size))
     w, dw = closure(np.linspace(0.0, 1.0, faces.size), state)
@@ -76,8 +77,9 @@ def test_alpha0_follows_the_intruder_force_and_vanishes_at_equal_sizes():
         assert size_ratio_alpha0(r) == pytest.approx(f_g(r) / f_g(1.0) - 1.0, rel=1e-14)
     assert 0 < size_ratio_alpha0(1.25) < size_ratio_alpha0(1.5) < size_ratio_alpha0(2.0)
     # null alpha0 is the size-ratio form; an explicit value is kept
-    assert particle_force_alpha0(scene(2.0, {"model": "particle_force"})) == size_ratio_alpha0(2.0)
-    assert particle_force_alpha0(scene(2.0, {"alpha0": 0.4})) == 0.4
+    default, explicit = scene(2.0, {"model": "particle_force"}), scene(2.0, {"alpha0": 0.4})
+    assert particle_force_alpha0(default.segregation, default.mixture) == size_ratio_alpha0(2.0)
+    assert particle_force_alpha0(explicit.segregation, explicit.mixture) == 0.4
 
 
 def test_segregation_at_equal_sizes_is_refused_with_the_reason():
@@ -96,8 +98,8 @@ def test_mobility_derivative_is_exact(model, size_ratio, rng):
     """dw/df through the composition and the quasi-steady shear rate, against central differences."""
     sc = scene(size_ratio, {"model": model})
     grid = Grid(10.0, 40)
-    flow = QuasiSteadyFlow.from_scene(sc, grid)
-    closure = segregation_closure(sc)
+    flow = QuasiSteadyFlow.from_sections(grid, sc.flow, sc.rheology, sc.mixture)
+    closure = segregation_closure(sc, grid)
     f = rng.uniform(0.05, 0.95, grid.cells)
     face = 0.5 * (f[1:] + f[:-1])
     w, dw = closure(face, flow.state(f))
@@ -147,14 +149,14 @@ def test_steady_state_is_the_zero_flux_profile(model):
     r, b, height, theta, phi = 1.5, 0.04, 10.0, math.radians(25.0), 0.58
     sc = scene(r, {"model": model}, cells=200, t_end=2e5)
     ds = solve(sc)
-    seg = sc["segregation"]
+    seg = sc.segregation
 
     def slope(y, f):
         dmix = 1 + (r - 1) * f
         if model == "linear_shear":
-            return seg["C_S"] * math.log(r) / (b * dmix**2)
+            return seg.C_S * math.log(r) / (b * dmix**2)
         pressure = phi * RHO * math.cos(theta) * (height - y)
-        return seg["B"] * (r - 1) * (1 + seg["E"] * (r - 1) * f) / (b * (seg["C"] * dmix + pressure / RHO))
+        return seg.B * (r - 1) * (1 + seg.E * (r - 1) * f) / (b * (seg.C * dmix + pressure / RHO))
 
     exact = _zero_flux_profile(slope, 0.4, height)(ds.y.values)
     final = ds.f_L.isel(time=-1).values
@@ -167,13 +169,13 @@ def test_steady_state_is_the_zero_flux_profile(model):
 def test_new_closures_run_on_the_numpy_path(model):
     sc = scene(2.0, {"model": model})
     assert solve(sc).attrs["backend"] == "numpy"  # backend auto: the numba kernels know only the built-ins
-    sc["continuum"]["backend"] = "numba"
+    sc = sc.replace(continuum=dataclasses.replace(sc.continuum, backend="numba"))
     with pytest.raises(SceneError, match="numba supports only the built-in closures"):
         solve(sc)
 
 
 def test_linear_shear_mobility_is_the_percolation_length_times_the_shear_rate():
-    closure = segregation_closure(scene(2.0, {"model": "linear_shear", "C_S": 0.26}))
+    closure = segregation_closure(scene(2.0, {"model": "linear_shear", "C_S": 0.26}), Grid(10.0, 40))
     assert isinstance(closure, LinearShearSegregation)
     assert closure.length == pytest.approx(0.26 * math.log(2.0), rel=1e-15)
     w, dw = closure(np.array([0.3]), FlowState(np.array([0.5]), np.array([1.0])))

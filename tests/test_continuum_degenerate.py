@@ -25,7 +25,7 @@ def test_extreme_time_scales_reach_the_exact_steady_state(sections):
     # before: "time step underflow at t = 0" (the shortest step was 1e-14 whatever the scene)
     scene = paper(**sections)
     ds = solve(scene)
-    height = scene["flow"]["height"]
+    height = scene.flow.height
     _, (y_l, y_s) = particle_force_steady([0.5], lambda_group(scene), 1.5, 0.5)
     assert ds.y_com_L.values[-1] / height == pytest.approx(y_l, abs=2e-3)
     assert ds.y_com_S.values[-1] / height == pytest.approx(y_s, abs=2e-3)

@@ -49,3 +49,52 @@ def test_long_solves_log_their_progress(monkeypatch, caplog):
     progress = [r.getMessage() for r in caplog.records if "steps (h =" in r.getMessage()]
     assert len(progress) == ds.attrs["steps"]
     assert progress[-1].startswith("t = 3000 of 3000 after")
+
+
+CLOSURES = {
+    "particle_force": ({"model": "particle_force"}, {"model": "shear_rate"}),
+    "linear_shear": ({"model": "linear_shear"}, {"model": "shear_rate"}),
+    "asymmetric": ({"model": "asymmetric"}, {"model": "shear_rate"}),
+    "constant": ({"model": "constant", "q": 0.01}, {"model": "constant", "D": 0.01}),
+}
+
+
+def closure_scene(closure, momentum, **continuum):
+    segregation, diffusion = CLOSURES[closure]
+    return {
+        "mixture": {"size_ratio": 1.5, "f_large": 0.4, "initial": "lnb"},
+        "flow": {"height": 10.0},
+        "segregation": segregation,
+        "diffusion": diffusion,
+        "momentum": {"model": momentum},
+        "continuum": {"cells": 60, "t_end": 2e5, "n_out": 21, **continuum},
+    }
+
+
+@pytest.mark.parametrize("momentum", ["quasi_steady", "transient"])
+@pytest.mark.parametrize("closure", CLOSURES)
+def test_steady_state_is_a_fixed_point_whatever_the_tolerance(closure, momentum):
+    """At the default tolerance the run settles long before t_end and holds the discrete steady
+    state, R(f) = 0 to round-off, which no tolerance changes. Before the steady polish and the
+    check of the interpolated outputs, the linear_shear scene of test_closures moved by 7e-4
+    between outputs at t = 8e4-2e5, by amounts that round-off decided from machine to machine."""
+    runs = {rtol: solve(closure_scene(closure, momentum, rtol=rtol, atol=1e-2 * rtol)) for rtol in (1e-3, 1e-4, 1e-5)}
+    default = runs[1e-4]
+    assert default.attrs["steady_time"] < 0.2 * 2e5
+    late = default.f_L.values[default.time.values > default.attrs["steady_time"]]
+    assert len(late) >= 2 and np.ptp(late, axis=0).max() == 0.0
+    for rtol, ds in runs.items():
+        assert_physical(ds, 0.4, height=10.0)
+        # the steady states of all tolerances are one state: far below any tolerance's error
+        assert np.abs(ds.f_L.values[-1] - default.f_L.values[-1]).max() < 1e-9, rtol
+
+
+@pytest.mark.parametrize("momentum", ["quasi_steady", "transient"])
+@pytest.mark.parametrize("closure", CLOSURES)
+def test_stop_at_steady_ends_the_run_before_t_end(closure, momentum):
+    ds = solve(closure_scene(closure, momentum, stop_at_steady=True))
+    steady = ds.attrs["steady_time"]
+    assert ds.time.values[-1] < 0.2 * 2e5
+    # the output ends at the first output time at or after the steady state
+    assert ds.time.values[-2] < steady <= ds.time.values[-1]
+

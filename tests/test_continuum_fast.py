@@ -19,11 +19,10 @@ from pysegregate.continuum.exact import cole_hopf
 from pysegregate.continuum.discretisation import smooth_limiter, smooth_limiter_gradient
 from pysegregate.continuum.fast import _jacobian, _rhs, fast_model
 from pysegregate.continuum.model import Model
-from pysegregate.continuum.solve import build_system
-from pysegregate.scene import validate_scene
+from pysegregate.continuum.runners import build_system
+from pysegregate.scene import load_scene, validate_scene
 
-STATS = ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
-         "rhs_evaluations", "jacobian_evaluations")
+STATS = ts.STATS
 
 
 def both(scene):
@@ -42,7 +41,7 @@ def both(scene):
 ], ids=["constant", "paper"])
 def test_kernels_equal_the_reference_operator(scene, rng):
     """Right-hand side and banded Jacobian: the same arithmetic, so equal to the last bit or so."""
-    system = build_system(Model.from_scene(validate_scene(scene)))
+    system = build_system(Model.from_scene(load_scene(scene)))
     model = fast_model(system)
     assert model is not None
     f = rng.uniform(0.0, 1.0, 40)
@@ -70,11 +69,13 @@ def test_fast_path_takes_the_reference_steps(scene, f_large):
     """Same step sequence and statistics, f_L equal to round-off; bounds and mass at every output."""
     ref, fast = both(scene)
     assert {k: fast.attrs[k] for k in STATS} == {k: ref.attrs[k] for k in STATS}
-    assert fast.attrs.get("steady_time") == ref.attrs.get("steady_time")
+    # the step sizes, and so the times the steps reach, differ in the last bits (the LU round-off)
+    assert (fast.attrs.get("steady_time") is None) == (ref.attrs.get("steady_time") is None)
+    assert fast.attrs.get("steady_time", 0.0) == pytest.approx(ref.attrs.get("steady_time", 0.0), rel=1e-12)
     np.testing.assert_array_equal(fast.time.values, ref.time.values)
-    # the LU round-off differences grow to ~1e-10 over hundreds of steps: still far below the
-    # Newton tolerance (0.03 (atol + 1e-4 |f|) >= 3e-8)
-    np.testing.assert_allclose(fast.f_L.values, ref.f_L.values, rtol=0, atol=1e-9)
+    # the LU round-off differences grow over hundreds of steps (1e-10 to 2e-9, by the tolerances
+    # and the machine): far below the local error tolerance atol = 1e-6 of each path
+    np.testing.assert_allclose(fast.f_L.values, ref.f_L.values, rtol=0, atol=1e-8)
     for ds in (ref, fast):
         assert_physical(ds, f_large)
 
@@ -99,7 +100,7 @@ def test_auto_falls_back_to_the_reference_path_for_other_closures(monkeypatch):
 
     from pysegregate.continuum import closures
 
-    monkeypatch.setitem(closures.DIFFUSION_MODELS, "constant", lambda sc: Scaled(sc["diffusion"]["D"]))
+    monkeypatch.setitem(closures.DIFFUSION_MODELS, "constant", Scaled)
     scene = constant_scene(20.0, 30, "lnb", t_end=3000.0, n_out=3)
     assert solve(scene).attrs["backend"] == "numpy"
     with pytest.raises(SceneError, match="continuum.backend"):

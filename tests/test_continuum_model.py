@@ -12,18 +12,19 @@ from pysegregate.continuum.closures import JopRheology, ParticleForceSegregation
 from pysegregate.continuum.flow import QuasiSteadyFlow
 from pysegregate.continuum.mixture_rheology import MixtureQuasiSteadyFlow
 from pysegregate.continuum.model import Model
-from pysegregate.scene import validate_scene
+from pysegregate.scene import load_scene
 
 
 def test_model_holds_what_the_factories_build(rng):
-    scene = validate_scene(paper_scene(2.0, cells=20))
+    scene = load_scene(paper_scene(2.0, cells=20))
     model = Model.from_scene(scene)
-    assert model.segregation == ParticleForceSegregation.from_scene(scene)
-    assert model.diffusion == ShearRateDiffusion.from_scene(scene)
-    assert model.rheology == JopRheology.from_scene(scene)
-    assert (model.grid.height, model.grid.cells) == (scene["flow"]["height"], 20)
+    args = (scene.mixture, scene.flow, model.grid)
+    assert model.segregation == ParticleForceSegregation.build(scene.segregation, *args)
+    assert model.diffusion == ShearRateDiffusion.build(scene.diffusion, *args)
+    assert model.rheology == JopRheology.from_section(scene.rheology)
+    assert (model.grid.height, model.grid.cells) == (scene.flow.height, 20)
     f = rng.random(20)
-    expected = QuasiSteadyFlow.from_scene(scene, model.grid).state(f)
+    expected = QuasiSteadyFlow.from_sections(model.grid, scene.flow, scene.rheology, scene.mixture).state(f)
     for name in ("gammadot", "tau", "dgammadot_df"):
         np.testing.assert_array_equal(getattr(model.flow.state(f), name), getattr(expected, name))
     assert model.flow is model.flow  # built once
@@ -34,18 +35,20 @@ def test_model_holds_what_the_factories_build(rng):
 @pytest.mark.parametrize("momentum", ["quasi_steady", "transient", "auto"])
 def test_a_solve_parses_the_rheology_and_closures_once(momentum, monkeypatch):
     calls = {"rheology": 0, "diffusion": 0}
-    rheology_factory = JopRheology.from_scene.__func__
+    rheology_factory = JopRheology.from_section.__func__
 
-    def count_rheology(cls, scene):
+    def count_rheology(cls, section):
         calls["rheology"] += 1
-        return rheology_factory(cls, scene)
+        return rheology_factory(cls, section)
 
-    def count_diffusion(scene):
-        calls["diffusion"] += 1
-        return ShearRateDiffusion.from_scene(scene)
+    class Counted(ShearRateDiffusion):
+        @classmethod
+        def build(cls, *sections):
+            calls["diffusion"] += 1
+            return ShearRateDiffusion.build(*sections)
 
-    monkeypatch.setattr(JopRheology, "from_scene", classmethod(count_rheology))
-    monkeypatch.setitem(closures.DIFFUSION_MODELS, "shear_rate", count_diffusion)
+    monkeypatch.setattr(JopRheology, "from_section", classmethod(count_rheology))
+    monkeypatch.setitem(closures.DIFFUSION_MODELS, "shear_rate", Counted)
     scene = paper_scene(1.5, cells=20, t_end=500.0, n_out=3)
     scene["momentum"] = {"model": momentum}
     solve(scene)
@@ -57,9 +60,9 @@ def test_the_flow_is_built_only_when_used():
     scene = paper_scene(1.5, cells=20)
     scene["flow"] = {"angle_deg": 15.0}
     scene["momentum"] = {"model": "transient"}
-    model = Model.from_scene(validate_scene(scene))
+    model = Model.from_scene(load_scene(scene))
     with pytest.raises(SceneError, match="must lie strictly between rheology.mu_s"):
         model.flow
     mixture = paper_scene(1.5, cells=20)
     mixture["rheology"] = {"mu_s_large": 0.30}
-    assert isinstance(Model.from_scene(validate_scene(mixture)).flow, MixtureQuasiSteadyFlow)
+    assert isinstance(Model.from_scene(load_scene(mixture)).flow, MixtureQuasiSteadyFlow)

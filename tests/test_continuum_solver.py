@@ -12,7 +12,7 @@ from pysegregate.continuum.discretisation import SegregationOperator, smooth_lim
 from pysegregate.continuum.exact import lambda_group, particle_force_steady, steady_logistic
 from pysegregate.continuum.flow import FlowState, FrozenFlow
 from pysegregate.continuum.model import Model
-from pysegregate.continuum.solve import build_system
+from pysegregate.continuum.runners import build_system
 
 MU_S, MU_M = 0.342, 0.557  # the schema's placeholder rheology
 

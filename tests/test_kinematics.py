@@ -9,10 +9,9 @@ import xarray as xr
 from pysegregate import solve
 from pysegregate.analysis import apply_fit, calibrate
 from pysegregate.continuum.closures import RHO, JopRheology
-from pysegregate.continuum.kinematics import quasi_steady_kinematics, smooth_fields
-from pysegregate.continuum.model import Model
+from pysegregate.continuum.kinematics import smooth_fields
 from pysegregate.io import write_netcdf
-from pysegregate.scene import SceneError, dump_scene
+from pysegregate.scene import SceneError, dump_scene, load_scene
 
 ANGLE, PHI, H = 25.0, 0.58, 10.0
 BASE = {
@@ -111,7 +110,9 @@ def test_dilation_maps_the_centres_of_mass_onto_the_swelling_layer(tmp_path):
     path = fields_file(tmp_path / "d.nc", time, y, 0.5, 3.0, 1.0, phi=phi)
     constant = {"model": "constant", "q": 0.05}
     scene = {**dem_scene(path, dilation=True), "segregation": constant, "diffusion": {"model": "constant", "D": 0.01},
-             "continuum": {"cells": 40, "t_end": 100.0, "n_out": 21, "backend": "numpy"}}
+             # the two runs are different systems, so their steps differ: tight tolerances keep their
+             # time-integration errors (about rtol) far below the 1e-6 asserted of the mapping
+             "continuum": {"cells": 40, "t_end": 100.0, "n_out": 21, "backend": "numpy", "rtol": 1e-9, "atol": 1e-11}}
     dilated = solve(scene)
     fixed = solve({**scene, "momentum": {"model": "quasi_steady"}})
     scale = np.interp(dilated["time"], time, h) / H
@@ -169,10 +170,10 @@ def test_quasi_steady_prediction_carries_its_bagnold_velocity():
     u, rate = ds["u_x"].isel(time=-1).values, ds["shear_rate"].isel(time=-1).values
     # (midpoint rule: away from the (H - y)^(1/2) singularity at the surface)
     np.testing.assert_allclose((np.diff(u) / np.diff(y))[:-1], 0.5 * (rate[1:] + rate[:-1])[:-1], rtol=0.01)
-    steep = {**BASE, "flow": {**BASE["flow"], "angle_deg": 40.0}}
-    from pysegregate.scene import validate_scene
-
-    assert quasi_steady_kinematics(Model.from_scene(validate_scene(steep, stages=())), np.zeros((1, 40))) is None
+    # beyond the flowing range no steady flow exists to report (constant closures still solve)
+    steep = {**BASE, "flow": {**BASE["flow"], "angle_deg": 40.0}, "segregation": {"model": "constant", "q": 0.01},
+             "diffusion": {"model": "constant", "D": 0.01}}
+    assert not {"u_x", "shear_rate"} & set(solve(steep).data_vars)
 
 
 def test_calibration_with_dem_kinematics_recovers_known_parameters(tmp_path):
@@ -190,7 +191,8 @@ def test_calibration_with_dem_kinematics_recovers_known_parameters(tmp_path):
     assert values["segregation.alpha0"] == pytest.approx(1.2, rel=0.03)
     assert values["diffusion.b"] == pytest.approx(0.08, rel=0.03)
     # and predicting with the fit uses the dem kinematics again
-    fitted = apply_fit({**start, "continuum": {"cells": 30, "t_end": 600.0, "n_out": 31, "backend": "numpy"}}, fit.to_dict())
+    fitted = apply_fit(load_scene({**start, "continuum": {"cells": 30, "t_end": 600.0, "n_out": 31, "backend": "numpy"}}),
+                       fit.to_dict())
     assert solve(fitted).attrs["momentum_model"] == "dem"
 
 

@@ -9,8 +9,9 @@ import xarray as xr
 from pysegregate import solve
 from pysegregate.continuum.flow import QuasiSteadyFlow
 from pysegregate.continuum.grid import Grid
-from pysegregate.continuum.mixture_rheology import MixtureQuasiSteadyFlow, fit_mixture_rheology
-from pysegregate.scene import SceneError, dump_scene, validate_scene
+from pysegregate.analysis.rheology import fit_mixture_rheology
+from pysegregate.continuum.mixture_rheology import MixtureQuasiSteadyFlow
+from pysegregate.scene import SceneError, dump_scene, load_scene, validate_scene
 
 SCENE = {
     "mixture": {"size_ratio": 2.0, "f_large": 0.5, "initial": "lnb"},
@@ -24,12 +25,17 @@ def scene(**rheology):
     return validate_scene({**SCENE, "rheology": rheology}, stages=("continuum",))
 
 
+def _sections(raw):
+    scene = load_scene(raw)
+    return scene.flow, scene.rheology, scene.mixture
+
+
 def test_equal_monodisperse_laws_give_the_paper_flow_and_solution():
     grid = Grid(10.0, 30)
     f = np.linspace(0.0, 1.0, 30) ** 2
     same = scene(mu_s_large=0.342, I0_large=0.069)
-    mixture = MixtureQuasiSteadyFlow.from_scene(same, grid).state(f)
-    paper = QuasiSteadyFlow.from_scene(same, grid).state(f)
+    mixture = MixtureQuasiSteadyFlow.from_sections(grid, *_sections(same)).state(f)
+    paper = QuasiSteadyFlow.from_sections(grid, *_sections(same)).state(f)
     for a, b in ((mixture.gammadot, paper.gammadot), (mixture.tau, paper.tau), (mixture.dgammadot_df, paper.dgammadot_df)):
         np.testing.assert_allclose(a, b, rtol=1e-13)
     np.testing.assert_allclose(solve(same)["f_L"], solve(scene())["f_L"], atol=1e-12)
@@ -37,14 +43,14 @@ def test_equal_monodisperse_laws_give_the_paper_flow_and_solution():
 
 def test_shear_rate_derivative_with_composition_matches_a_difference_quotient():
     grid = Grid(10.0, 30)
-    flow = MixtureQuasiSteadyFlow.from_scene(scene(mu_s_large=0.30, I0_large=0.05), grid)
+    flow = MixtureQuasiSteadyFlow.from_sections(grid, *_sections(scene(mu_s_large=0.30, I0_large=0.05)))
     f = np.full(30, 0.4)
     h = 1e-7
     numeric = (flow.state(f + h).gammadot - flow.state(f - h).gammadot) / (2 * h)
     np.testing.assert_allclose(flow.state(f).dgammadot_df, numeric, rtol=1e-6)
     # lower friction of the large grains: a large-rich layer shears faster than with the paper's law
-    paper = QuasiSteadyFlow.from_scene(scene(), grid)
-    slippery = MixtureQuasiSteadyFlow.from_scene(scene(mu_s_large=0.30), grid)
+    paper = QuasiSteadyFlow.from_sections(grid, *_sections(scene()))
+    slippery = MixtureQuasiSteadyFlow.from_sections(grid, *_sections(scene(mu_s_large=0.30)))
     assert np.all(slippery.state(np.ones(30)).gammadot > paper.state(np.ones(30)).gammadot)
     np.testing.assert_allclose(slippery.state(np.zeros(30)).gammadot, paper.state(np.zeros(30)).gammadot, rtol=1e-13)
 
@@ -79,9 +85,9 @@ def test_fit_recovers_known_inertial_number_and_slip_lines_from_noisy_fields():
         {"inertial_number": (("time", "y"), inertial, a), "f_L": (("time", "y"), f, a), "u_x": (("time", "y"), u, a),
          "shear_rate": (("time", "y"), rate, a), "free_surface": ("time", np.full(t.size, 10.0), a)},
         coords={"time": ("time", t, a), "y": ("y", y, a)},
-        attrs={"scene": dump_scene({"flow": {"angle_deg": 25.0}})},
+        attrs={"scene": dump_scene(SCENE)},
     )
-    out = fit_mixture_rheology([ds], {"mu_s": 0.342, "mu_m": 0.557}, time_window=0.0)
+    out = fit_mixture_rheology([ds], load_scene(SCENE).rheology, time_window=0.0)
     m = out["measured"]
     assert m["I_small"] == pytest.approx(0.35, abs=0.01) and m["I_large"] == pytest.approx(0.25, abs=0.01)
     assert m["slip_small"] == pytest.approx(0.3, abs=0.05) and m["slip_large"] == pytest.approx(3.3, abs=0.1)

@@ -6,14 +6,9 @@ import numpy as np
 import pytest
 
 from pysegregate.continuum.closures import JopRheology
-from pysegregate.continuum.momentum import (
-    FlowRegimeWarning,
-    LayerMomentum,
-    bagnold_velocity,
-    classify,
-    integrate,
-    relaxation_rate,
-)
+from _momentum import integrate
+from pysegregate.continuum.exact import bagnold_velocity, relaxation_rate
+from pysegregate.continuum.momentum import FlowRegimeWarning, LayerMomentum, classify
 from pysegregate.scene import SceneError
 
 RHEOLOGY = JopRheology(mu_s=0.342, mu_m=0.557, I0=0.069)  # placeholder mu(I), docs/physics.md

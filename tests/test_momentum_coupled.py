@@ -8,12 +8,15 @@ import pytest
 
 from _continuum_cases import assert_exact_conservative_jacobian
 from pysegregate.continuum.closures import JopRheology
-from pysegregate.continuum.coupled import AUTO_SLOPE, build_coupled, choose_model, time_scales
+from pysegregate.continuum.auto import AUTO_SLOPE, choose_model
+from pysegregate.continuum.auto import relaxation_and_segregation_times as time_scales
+from pysegregate.continuum.coupled import build_coupled
+from pysegregate.continuum.exact import bagnold_velocity
 from pysegregate.continuum.model import Model
-from pysegregate.continuum.momentum import FlowRegimeWarning, bagnold_velocity
+from pysegregate.continuum.momentum import FlowRegimeWarning
 from pysegregate.continuum.solve import solve
 from pysegregate.io import read_netcdf, write_netcdf
-from pysegregate.scene import SceneError, validate_scene
+from pysegregate.scene import SceneError, load_scene, validate_scene
 
 
 def scene(momentum="transient", factor=1.0, cells=40, t_end=None, n_out=101, **sections):
@@ -28,7 +31,7 @@ def scene(momentum="transient", factor=1.0, cells=40, t_end=None, n_out=101, **s
     for name, values in sections.items():
         raw.setdefault(name, {}).update(values)
     sc = validate_scene(raw)
-    sc["continuum"]["t_end"] = t_end or 2.0 * time_scales(Model.from_scene(sc))["t_seg"]
+    sc["continuum"]["t_end"] = t_end or 2.0 * time_scales(Model.from_scene(load_scene(sc)))["t_seg"]
     return sc
 
 
@@ -39,7 +42,7 @@ def both(sc):
 
 def test_coupled_jacobian_is_exact_and_conserves(rng):
     sc = scene(cells=10, momentum={"model": "transient", "slip_velocity": 0.5})
-    system, _ = build_coupled(Model.from_scene(sc))
+    system, _ = build_coupled(Model.from_scene(load_scene(sc)))
     f = 0.1 + 0.8 * rng.random(10)
     u = np.cumsum(rng.random(10))
     y = system.join(f, u)
@@ -51,7 +54,7 @@ def test_transient_tends_to_quasi_steady_as_relaxation_gets_faster():
     for factor in (16.0, 4.0, 1.0):
         sc = scene(factor=factor)
         quasi, trans = both(sc)
-        ratios.append(time_scales(Model.from_scene(sc))["ratio"])
+        ratios.append(time_scales(Model.from_scene(load_scene(sc)))["ratio"])
         dy_com.append(float(np.abs(trans.y_com_L - quasi.y_com_L).max()) / sc["flow"]["height"])
         df.append(float(np.abs(trans.f_L - quasi.f_L).max()))
     # R shrinks by 4 each time; both differences shrink, and E = max |dy_com| / H becomes linear in R
@@ -70,10 +73,10 @@ def test_start_from_rest_delays_segregation_and_ends_on_the_coupled_steady_flow(
     assert np.all(np.isfinite(trans.f_L)) and np.all(np.isfinite(trans.u_x))
     assert trans.attrs["momentum_model"] == "transient" and trans.attrs["momentum_outcome"] == "flowing"
     # the layer must shear before grains segregate: the transient lags behind the quasi-steady model
-    early = trans.time < 2 * time_scales(Model.from_scene(sc))["t_u"]
+    early = trans.time < 2 * time_scales(Model.from_scene(load_scene(sc)))["t_u"]
     assert np.all(trans.y_com_L[early] <= quasi.y_com_L[early] + 1e-9)
     # late on, the velocity is the steady flow of the segregated layer, d_mix(f_L) in the rheology
-    system, _ = build_coupled(Model.from_scene(sc))
+    system, _ = build_coupled(Model.from_scene(load_scene(sc)))
     f_end = trans.f_L.isel(time=-1).values
     steady = system.momentum.steady_velocity(system.d_mix(f_end))
     np.testing.assert_allclose(trans.u_x.isel(time=-1), steady, rtol=1e-3)
@@ -100,7 +103,7 @@ def test_conservation_and_bounds_at_the_extremes(extreme):
     np.testing.assert_allclose(f.mean(axis=1), f[0].mean(), rtol=1e-10)
     assert np.all(np.isfinite(ds.u_x))
     # a run shorter than a few relaxation times ends while the layer is still speeding up
-    relaxed = sc["continuum"]["t_end"] > 5 * time_scales(Model.from_scene(sc))["t_u"]
+    relaxed = sc["continuum"]["t_end"] > 5 * time_scales(Model.from_scene(load_scene(sc)))["t_u"]
     assert ds.attrs["momentum_outcome"] == ("flowing" if relaxed else "accelerating")
 
 
@@ -114,10 +117,10 @@ def test_outputs_round_trip_through_netcdf(tmp_path):
 
 
 def test_auto_chooses_by_the_measured_bound_and_records_it(caplog):
-    with caplog.at_level(logging.INFO, logger="pysegregate.continuum.coupled"):
+    with caplog.at_level(logging.INFO, logger="pysegregate.continuum.auto"):
         slow = solve(scene("auto", t_end=5000.0, n_out=3))
-    ratio = time_scales(Model.from_scene(scene()))["ratio"]
-    assert time_scales(Model.from_scene(scene("quasi_steady")))["ratio"] == pytest.approx(ratio)
+    ratio = time_scales(Model.from_scene(load_scene(scene())))["ratio"]
+    assert time_scales(Model.from_scene(load_scene(scene("quasi_steady"))))["ratio"] == pytest.approx(ratio)
     assert slow.attrs["momentum_model"] == "quasi_steady" and "momentum_outcome" not in slow.attrs
     assert slow.attrs["momentum_ratio"] == pytest.approx(ratio) and ratio < 0.01
     assert slow.attrs["momentum_error_bound"] == pytest.approx(AUTO_SLOPE * ratio)
@@ -128,7 +131,7 @@ def test_auto_chooses_by_the_measured_bound_and_records_it(caplog):
     assert fast.attrs["momentum_model"] == "transient" and "u_x" in fast
     assert fast.attrs["momentum_ratio"] > 0.01
 
-    strict, info = choose_model(Model.from_scene(scene({"model": "auto", "tolerance": 0.5 * AUTO_SLOPE * ratio})))
+    strict, info = choose_model(Model.from_scene(load_scene(scene({"model": "auto", "tolerance": 0.5 * AUTO_SLOPE * ratio}))))
     assert strict == "transient" and info["bound"] > info["tolerance"]
 
     # constant closures do not read the flow: the cheap model is exact, even at 35 degrees
@@ -139,7 +142,7 @@ def test_auto_chooses_by_the_measured_bound_and_records_it(caplog):
         "diffusion": {"model": "constant", "D": 0.01},
         "momentum": {"model": "auto"},
     })
-    assert choose_model(Model.from_scene(blind))[0] == "quasi_steady"
+    assert choose_model(Model.from_scene(load_scene(blind)))[0] == "quasi_steady"
 
 
 def test_angle_outside_the_flowing_range():
@@ -168,7 +171,7 @@ def test_basal_slip_and_a_given_initial_profile_in_a_monodisperse_layer():
     sc = scene({"model": "transient", "slip_velocity": 0.5}, t_end=3000.0, n_out=3, mixture=mono, segregation=equal)
     ds = solve(sc)
     theta = math.radians(flow["angle_deg"])
-    rheology = JopRheology.from_scene(sc)
+    rheology = JopRheology.from_section(load_scene(sc).rheology)
     exact = bagnold_velocity(ds.y.values, theta, flow["height"], flow["phi"], rheology)
     np.testing.assert_allclose(ds.u_x.isel(time=-1) - exact, 0.5, atol=2e-3)
 

@@ -11,9 +11,11 @@ from pysegregate.continuum.coupled import build_coupled
 from pysegregate.continuum.grid import Grid
 from pysegregate.continuum.mixture_rheology import MixtureQuasiSteadyFlow, MixtureRheology
 from pysegregate.continuum.model import Model
-from pysegregate.continuum.momentum import LayerMomentum, bagnold_velocity, integrate
+from _momentum import integrate
+from pysegregate.continuum.exact import bagnold_velocity
+from pysegregate.continuum.momentum import LayerMomentum
 from pysegregate.continuum.solve import solve
-from pysegregate.scene import SceneError, validate_scene
+from pysegregate.scene import SceneError, load_scene, validate_scene
 
 THETA, H, PHI, R = math.radians(25.0), 10.0, 0.58, 2.0
 SMALL = JopRheology(mu_s=0.342, mu_m=0.557, I0=0.069)  # placeholder mu(I), the schema defaults
@@ -65,7 +67,7 @@ def test_long_time_limit_for_a_frozen_composition_is_the_quasi_steady_mixture_ve
         m = LayerMomentum(THETA, H, PHI, SMALL, cells, mixture=MIXTURE)
         f = 0.5 * (1.0 + np.tanh((m.y - 0.5 * H) / 1.5))
         run = integrate(m, [0.0, 3000.0], d_mix=1.0 + (R - 1.0) * f, f=f, rtol=1e-9, atol=1e-11)
-        quasi = MixtureQuasiSteadyFlow(Grid(H, cells), THETA, PHI, MIXTURE, R).velocity(f)[0]
+        quasi = MixtureQuasiSteadyFlow(Grid(H, cells), THETA, PHI, MIXTURE, R).kinematics(f)[0]
         errors.append(np.abs(run.u[-1] - quasi).max() / quasi.max())
         # the base slips at u_b(f_0) in the steady flow (Navier slip length u_b / gammadot_b)
         slip = run.u[-1][0] - m.shear_rate(run.u[-1], 1.0 + (R - 1.0) * f, f)[0] * 0.5 * m.dy
@@ -87,13 +89,13 @@ def test_the_slip_starts_from_rest_with_the_shear():
 
 def test_coupled_jacobian_with_the_mixture_rheology_is_exact_and_conserves(rng):
     sc = scene(MIXTURE_KEYS, cells=10)
-    system, _ = build_coupled(Model.from_scene(sc))
+    system, _ = build_coupled(Model.from_scene(load_scene(sc)))
     f = 0.1 + 0.8 * rng.random(10)
     u = np.cumsum(rng.random(10))
     y = system.join(f, u)
     dense = assert_exact_conservative_jacobian(system, y)
     # the new terms are there: d(du_0/dt)/df_0 differs from the composition-independent law's
-    plain, _ = build_coupled(Model.from_scene(scene(cells=10)))
+    plain, _ = build_coupled(Model.from_scene(load_scene(scene(cells=10))))
     assert abs(dense[1, 0] - plain.jacobian(y)[4 + 1, 0]) > 0.1 * abs(dense[1, 0])
 
 
@@ -104,7 +106,7 @@ def test_transient_mixture_conserves_keeps_bounds_and_ends_on_its_steady_flow():
     assert np.all(f >= 0.0) and np.all(f <= 1.0)
     np.testing.assert_allclose(f.mean(axis=1), f[0].mean(), rtol=1e-10)
     assert ds.attrs["momentum_outcome"] == "flowing"
-    system, _ = build_coupled(Model.from_scene(sc))
+    system, _ = build_coupled(Model.from_scene(load_scene(sc)))
     steady = system.momentum.steady_velocity(system.d_mix(f[-1]), f[-1])
     np.testing.assert_allclose(ds.u_x.isel(time=-1), steady, rtol=1e-3)
     # LNB start: the large grains at the base slip fast, and the slip falls as small grains reach it
@@ -123,4 +125,4 @@ def test_auto_and_a_double_slip_are_refused_with_the_mixture_rheology():
     # a fixed slip with a composition-dependent mu(I) is allowed
     assert scene({"I0_large": 0.05}, momentum={"model": "transient", "slip_velocity": 0.5})
     with pytest.raises(SceneError, match=r"rheology\.mu_s_large = 0\.5"):
-        Model.from_scene(scene({"mu_s_large": 0.5})).momentum
+        Model.from_scene(load_scene(scene({"mu_s_large": 0.5}))).layer_momentum

@@ -25,8 +25,7 @@ def _solve(args: argparse.Namespace) -> int:
 
     check_output(args.output)
     scene = load_scene(args.scene, stages=("continuum",))
-    settings = scene["continuum"]
-    log.info("solving %s: %d cells, t_end = %g", args.scene, settings["cells"], settings["t_end"])
+    log.info("solving %s: %d cells, t_end = %g", args.scene, scene.continuum.cells, scene.continuum.t_end)
     path = write_prediction(scene, args.output)
     print(f"wrote {path}")
     return 0

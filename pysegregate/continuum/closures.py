@@ -29,7 +29,9 @@ Diffusion closures return D:
 
 Rheology: :class:`JopRheology`, mu(I) = mu_s + (mu_m - mu_s) / (1 + I0 / I) (Jop et al. 2006).
 
-Registries map the scene's model names to factories ``factory(scene) -> closure``.
+Registries map the scene's model names to the closure classes; each class declares
+``needs_flow`` (whether it reads the flow state) and builds itself from its scene section with
+``build(section, mixture, flow, grid)``.
 """
 
 from __future__ import annotations
@@ -57,10 +59,21 @@ __all__ = [
     "DIFFUSION_MODELS",
     "segregation_closure",
     "diffusion_closure",
+    "closure_class",
+    "d_mix",
+    "overburden",
 ]
 
 RHO = 6.0 / math.pi
 """Grain density in m / d^3 (small-particle mass m = 1, equal densities)."""
+
+
+def d_mix(f, size_ratio: float):
+    """Volume-weighted mean diameter d [1 + (r - 1) f] of a binary mixture of large fraction ``f``.
+
+    The paper's d_mix (after Tripathi & Khakhar 2011); scalars or arrays.
+    """
+    return 1.0 + (size_ratio - 1.0) * f
 
 # Gravity-induced segregation force on an intruder of size ratio R (Jing, Ottino, Lueptow &
 # Umbanhowar 2021, J. Fluid Mech.; used in the segregation-velocity closure of Duan et al. 2024,
@@ -94,12 +107,12 @@ def size_ratio_alpha0(r: float) -> float:
     return _intruder_force(r) / _intruder_force(1.0) - 1.0
 
 
-def particle_force_alpha0(scene: dict) -> float:
-    """The scene's alpha0: ``segregation.alpha0``, or :func:`size_ratio_alpha0` when it is null.
+def particle_force_alpha0(segregation, mixture) -> float:
+    """The section's alpha0: ``segregation.alpha0``, or :func:`size_ratio_alpha0` when it is null.
 
     An explicit alpha0 > 0 at r = 1 is refused: equal grains feel no net segregation force.
     """
-    r, alpha0 = scene["mixture"]["size_ratio"], scene["segregation"]["alpha0"]
+    r, alpha0 = mixture.size_ratio, segregation.alpha0
     if alpha0 is None:
         return size_ratio_alpha0(r)
     if r == 1.0 and alpha0 > 0:
@@ -110,11 +123,9 @@ def particle_force_alpha0(scene: dict) -> float:
     return alpha0
 
 
-def _overburden(scene: dict) -> np.ndarray:
-    """Hydrostatic pressure P = phi rho g cos(theta) (H - y) at the interior faces of the scene's grid."""
-    flow = scene["flow"]
-    grid = Grid(flow["height"], scene["continuum"]["cells"])
-    return flow["phi"] * RHO * math.cos(math.radians(flow["angle_deg"])) * (grid.height - grid.faces)
+def overburden(flow, grid: Grid) -> np.ndarray:
+    """Hydrostatic pressure P = phi rho g cos(theta) (H - y) at the interior faces of ``grid``."""
+    return flow.phi * RHO * math.cos(flow.angle) * (grid.height - grid.faces)
 
 
 @dataclass(frozen=True)
@@ -148,10 +159,9 @@ class JopRheology:
         return self.I0 * (mu - self.mu_s) / (self.mu_m - mu)
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "JopRheology":
-        """Build from the scene's ``rheology`` section."""
-        r = scene["rheology"]
-        return cls(r["mu_s"], r["mu_m"], r["I0"])
+    def from_section(cls, rheology) -> "JopRheology":
+        """Build from the scene's ``rheology`` section (its small-grain values)."""
+        return cls(rheology.mu_s, rheology.mu_m, rheology.I0)
 
 
 @dataclass(frozen=True)
@@ -180,12 +190,11 @@ class ParticleForceSegregation:
         return w, dw
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "ParticleForceSegregation":
+    def build(cls, section, mixture, flow, grid) -> "ParticleForceSegregation":
         """Build from the ``segregation``, ``mixture`` and ``flow`` sections."""
-        seg, r = scene["segregation"], scene["mixture"]["size_ratio"]
-        k = r if seg["k"] is None else seg["k"]
-        theta = math.radians(scene["flow"]["angle_deg"])
-        return cls(particle_force_alpha0(scene) * r**2 * math.cos(theta) / (seg["c"] * math.pi), k)
+        r = mixture.size_ratio
+        k = r if section.k is None else section.k
+        return cls(particle_force_alpha0(section, mixture) * r**2 * math.cos(flow.angle) / (section.c * math.pi), k)
 
 
 @dataclass(frozen=True)
@@ -208,9 +217,9 @@ class LinearShearSegregation:
         return w, dw
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "LinearShearSegregation":
+    def build(cls, section, mixture, flow, grid) -> "LinearShearSegregation":
         """Build from the ``segregation`` and ``mixture`` sections."""
-        return cls(scene["segregation"]["C_S"] * math.log(scene["mixture"]["size_ratio"]))
+        return cls(section.C_S * math.log(mixture.size_ratio))
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,10 +265,9 @@ class AsymmetricSegregation:
         return w, dw
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "AsymmetricSegregation":
-        """Build from the ``segregation``, ``mixture``, ``flow`` and ``continuum`` sections."""
-        seg = scene["segregation"]
-        return cls(seg["B"], seg["C"], seg["E"], scene["mixture"]["size_ratio"], _overburden(scene))
+    def build(cls, section, mixture, flow, grid) -> "AsymmetricSegregation":
+        """Build from the ``segregation``, ``mixture`` and ``flow`` sections on ``grid``."""
+        return cls(section.B, section.C, section.E, mixture.size_ratio, overburden(flow, grid))
 
 
 @dataclass(frozen=True)
@@ -274,10 +282,10 @@ class ConstantSegregation:
         return self.q, 0.0
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "ConstantSegregation":
+    def build(cls, section, mixture, flow, grid) -> "ConstantSegregation":
         """Build from the ``segregation`` section; q > 0 at r = 1 is refused (equal grains)."""
-        q = scene["segregation"]["q"]
-        if scene["mixture"]["size_ratio"] == 1.0 and q > 0:
+        q = section.q
+        if mixture.size_ratio == 1.0 and q > 0:
             raise SceneError(f"segregation.q = {q} at mixture.size_ratio = 1: grains of equal size do not "
                              "segregate, so q must be 0")
         return cls(q)
@@ -293,7 +301,7 @@ class ShearRateDiffusion:
 
     def __call__(self, f, state):
         """Return (D, dD/df) at the faces."""
-        dmix = 1.0 + (self.size_ratio - 1.0) * f
+        dmix = d_mix(f, self.size_ratio)
         d = self.b * state.gammadot * dmix**2
         dd = 2.0 * self.b * state.gammadot * dmix * (self.size_ratio - 1.0)
         if state.dgammadot_df is not None:
@@ -301,9 +309,9 @@ class ShearRateDiffusion:
         return d, dd
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "ShearRateDiffusion":
+    def build(cls, section, mixture, flow, grid) -> "ShearRateDiffusion":
         """Build from the ``diffusion`` and ``mixture`` sections."""
-        return cls(scene["diffusion"]["b"], scene["mixture"]["size_ratio"])
+        return cls(section.b, mixture.size_ratio)
 
 
 @dataclass(frozen=True)
@@ -318,28 +326,43 @@ class ConstantDiffusion:
         return self.D, 0.0
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "ConstantDiffusion":
+    def build(cls, section, mixture, flow, grid) -> "ConstantDiffusion":
         """Build from the ``diffusion`` section."""
-        return cls(scene["diffusion"]["D"])
+        return cls(section.D)
 
 
 SEGREGATION_MODELS = {
-    "particle_force": ParticleForceSegregation.from_scene,
-    "linear_shear": LinearShearSegregation.from_scene,
-    "asymmetric": AsymmetricSegregation.from_scene,
-    "constant": ConstantSegregation.from_scene,
+    "particle_force": ParticleForceSegregation,
+    "linear_shear": LinearShearSegregation,
+    "asymmetric": AsymmetricSegregation,
+    "constant": ConstantSegregation,
 }
 DIFFUSION_MODELS = {
-    "shear_rate": ShearRateDiffusion.from_scene,
-    "constant": ConstantDiffusion.from_scene,
+    "shear_rate": ShearRateDiffusion,
+    "constant": ConstantDiffusion,
 }
+_REGISTRIES = {"segregation": SEGREGATION_MODELS, "diffusion": DIFFUSION_MODELS}
 
 
-def segregation_closure(scene: dict):
-    """The segregation closure the scene names."""
-    return SEGREGATION_MODELS[scene["segregation"]["model"]](scene)
+def closure_class(kind: str, model: str):
+    """The class of the ``kind`` (segregation or diffusion) closure ``model``.
+
+    Raises
+    ------
+    SceneError
+        For a model the schema may name but no code implements (naming both).
+    """
+    registry = _REGISTRIES[kind]
+    if model not in registry:
+        raise SceneError(f"'{kind}.model' = {model!r}: no closure implements it (implemented: {sorted(registry)})")
+    return registry[model]
 
 
-def diffusion_closure(scene: dict):
-    """The diffusion closure the scene names."""
-    return DIFFUSION_MODELS[scene["diffusion"]["model"]](scene)
+def segregation_closure(scene, grid: Grid):
+    """The segregation closure the scene names, on ``grid``."""
+    return closure_class("segregation", scene.segregation.model).build(scene.segregation, scene.mixture, scene.flow, grid)
+
+
+def diffusion_closure(scene, grid: Grid):
+    """The diffusion closure the scene names, on ``grid``."""
+    return closure_class("diffusion", scene.diffusion.model).build(scene.diffusion, scene.mixture, scene.flow, grid)

@@ -23,61 +23,21 @@ works); the u-u and u-f blocks are analytic. Every f-row contribution is added i
 so the f part of every Jacobian column sums to zero and each Newton update conserves the large
 species exactly, as in the quasi-steady solver.
 
-Scene level: :func:`solve_coupled` runs ``momentum: transient`` (and ``auto``, see
-:func:`choose_model`) and returns the netCDF-contract dataset of :func:`~.solve.solve` plus
-``u_x(time, y)`` and ``shear_rate(time, y)``. Outside the steady flowing range of mu(I) it warns
-(:class:`~.momentum.FlowRegimeWarning`), runs to ``t_end`` and records in the attribute
-``momentum_outcome`` whether the layer stopped, reached its steady flow or kept accelerating
-(:func:`~.momentum.classify`).
-
-Model choice (``momentum: auto``): R = t_u / t_seg with t_u = 1 / lambda_1 the velocity relaxation
-time (:meth:`~.momentum.LayerMomentum.relaxation_rate` at the mean composition, which includes
-the basal slip) and t_seg = 1 / max(v_seg / H,
-D / H^2) the segregation (or mixing) time at mid-depth for the mean composition and the
-quasi-steady flow. The largest difference of y_com_L between the two models, as a fraction of H,
-was measured to stay below ``AUTO_SLOPE * R`` (benchmarks/momentum_auto.py); ``auto`` takes the
-quasi-steady model when that bound is within ``momentum.tolerance``.
+The transient runner (:func:`~.runners.run_transient`) advances this system.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import logging
 import math
 
 import numpy as np
-import xarray as xr
 
-from pysegregate.continuum.closures import RHO
-from pysegregate.continuum.discretisation import SegregationOperator, SegregationSystem
-from pysegregate.continuum.flow import FlowState, QuasiSteadyFlow
-from pysegregate.continuum.grid import Grid
-from pysegregate.continuum.momentum import (
-    LayerMomentum,
-    classify,
-    flow_regime,
-    warn_if_not_flowing,
-)
-from pysegregate.continuum.timestep import integrate
-from pysegregate.continuum.model import Model
+from pysegregate.continuum.closures import RHO, d_mix
+from pysegregate.continuum.discretisation import SegregationOperator
+from pysegregate.continuum.flow import FlowState
+from pysegregate.continuum.momentum import LayerMomentum
 
-__all__ = [
-    "AUTO_SLOPE",
-    "CoupledSystem",
-    "build_coupled",
-    "time_scales",
-    "choose_model",
-    "solve_coupled",
-]
-
-log = logging.getLogger(__name__)
-
-AUTO_SLOPE = 1.5
-"""Bound max_t |y_com_L(transient) - y_com_L(quasi-steady)| / H <= AUTO_SLOPE * R.
-
-Measured with benchmarks/momentum_auto.py (50 cells, 3 t_seg): E / R is largest at small R, where
-E grows linearly with R, and reached 1.14 (r = 1.25, f_L = 0.75, LNB) over 57 scenes; 1.5 leaves
-a margin for scenes outside it."""
+__all__ = ["CoupledSystem", "build_coupled"]
 
 _FD_STEP = 1e-7
 
@@ -120,8 +80,13 @@ class CoupledSystem:
         return y
 
     def d_mix(self, f: np.ndarray) -> np.ndarray:
-        """Mean diameter 1 + (r - 1) f per cell."""
-        return 1.0 + (self.size_ratio - 1.0) * f
+        """Mean diameter per cell (:func:`~.closures.d_mix`)."""
+        return d_mix(f, self.size_ratio)
+
+    def cell_shear_rate(self, u: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """du/dy at the cell centres: mean of the cell's two faces (zero at the free surface)."""
+        faces = np.append(self.momentum.shear_rate(u, self.d_mix(f), f), 0.0)
+        return 0.5 * (faces[1:] + faces[:-1])
 
     def flow_state(self, f: np.ndarray, u: np.ndarray) -> FlowState:
         """Shear rate and stress magnitude at the interior faces, as the closures receive them."""
@@ -228,120 +193,14 @@ class CoupledSystem:
         add(np.array([1]), np.array([0]), np.array([-faces.tangent[0] * dgd / (m.phi * RHO * m.dy)]))
 
 
-def build_coupled(model: Model) -> tuple[CoupledSystem, np.ndarray]:
-    """Coupled system and interleaved initial state of a transient model."""
-    grid, initial_velocity = model.grid, model.momentum_settings["initial_velocity"]
+def build_coupled(model) -> tuple[CoupledSystem, np.ndarray]:
+    """Coupled system and interleaved initial state of a transient :class:`~.model.Model`."""
+    grid, initial_velocity = model.grid, model.momentum.initial_velocity
     if initial_velocity == "rest":
         u0 = np.zeros(grid.cells)
     else:
         nodes = np.linspace(0.0, grid.height, len(initial_velocity))
         u0 = np.interp(grid.centres, nodes, initial_velocity)
     operator = SegregationOperator(grid, model.segregation, model.diffusion)
-    system = CoupledSystem(operator, model.momentum, model.size_ratio)
+    system = CoupledSystem(operator, model.layer_momentum, model.size_ratio)
     return system, system.join(model.initial_profile(), u0)
-
-
-def time_scales(model: Model) -> dict:
-    """Velocity relaxation time, segregation time and their ratio R for a model.
-
-    Returns
-    -------
-    dict
-        ``t_u`` (1 / lambda_1 of the model's grid and slip at the mean d_mix; the closed form
-        :func:`~.momentum.relaxation_rate` without slip), ``t_seg`` (1 / max(v_seg / H, D / H^2) at
-        mid-depth, mean composition, quasi-steady flow) and ``ratio`` = t_u / t_seg, all in
-        sqrt(d/g). Requires a steady flowing angle (:class:`~pysegregate.scene.SceneError` else).
-    """
-    height, f_mean = model.grid.height, model.f_large
-    d_mix = 1.0 + (model.size_ratio - 1.0) * f_mean
-    t_u = 1.0 / model.momentum.relaxation_rate(d_mix, np.full(model.grid.cells, f_mean))
-    mid = Grid(height, 2)  # its only interior face is at H / 2
-    operator = SegregationOperator(mid, model.segregation, model.diffusion)
-    state = QuasiSteadyFlow(mid, model.angle, model.phi, model.rheology, model.size_ratio).state(np.full(2, f_mean))
-    face = np.array([f_mean])
-    v_seg = (1.0 - f_mean) * float(operator.segregation(face, state)[0][0])
-    diff = float(operator.diffusion(face, state)[0][0])
-    t_seg = 1.0 / max(v_seg / height, diff / height**2)
-    return {"t_u": t_u, "t_seg": t_seg, "ratio": t_u / t_seg}
-
-
-def choose_model(model: Model) -> tuple[str, dict]:
-    """The momentum model ``auto`` uses for a model, and why.
-
-    Returns
-    -------
-    model : {"quasi_steady", "transient"}
-    info : dict
-        :func:`time_scales` plus ``bound`` = AUTO_SLOPE * R (``inf`` outside the flowing range,
-        where only the transient model runs; 0 when no closure reads the flow) and ``tolerance``.
-    """
-    tolerance = model.momentum_settings["tolerance"]
-    if not model.needs_flow:
-        # no closure reads the flow: both models give the same f_L
-        info = {"t_u": math.nan, "t_seg": math.nan, "ratio": 0.0, "bound": 0.0}
-    elif flow_regime(model.rheology, model.angle) != "flowing":
-        info = {"t_u": math.nan, "t_seg": math.nan, "ratio": math.inf, "bound": math.inf}
-    else:
-        info = time_scales(model)
-        info["bound"] = AUTO_SLOPE * info["ratio"]
-    info["tolerance"] = tolerance
-    choice = "quasi_steady" if info["bound"] <= tolerance else "transient"
-    log.info(
-        "momentum auto: R = t_u / t_seg = %.3g (t_u = %.3g, t_seg = %.3g), y_com error bound "
-        "%.3g H vs tolerance %.3g H -> %s", info["ratio"], info["t_u"], info["t_seg"],
-        info["bound"], tolerance, choice,
-    )
-    return choice, info
-
-
-def _cell_shear_rate(momentum: LayerMomentum, u: np.ndarray, d_mix=1.0, f=None) -> np.ndarray:
-    """du/dy at the cell centres: mean of the cell's two faces (zero at the free surface)."""
-    faces = np.append(momentum.shear_rate(u, d_mix, f), 0.0)
-    return 0.5 * (faces[1:] + faces[:-1])
-
-
-def solve_coupled(model: Model) -> xr.Dataset:
-    """Solve a model with ``momentum: transient`` or ``auto``.
-
-    Returns
-    -------
-    xarray.Dataset
-        As :func:`~.solve.solve`, plus (transient) ``u_x(time, y)``, ``shear_rate(time, y)`` and
-        the attributes ``momentum_model`` (the model run), ``momentum_outcome``; for ``auto`` also
-        ``momentum_ratio``, ``momentum_t_u``, ``momentum_t_seg``, ``momentum_error_bound``,
-        ``momentum_tolerance``.
-    """
-    from pysegregate.continuum.solve import (output_times, reference_time, solve_quasi_steady,
-                                             step_limit, to_dataset)
-
-    attrs = {}
-    if model.momentum_model == "auto":
-        choice, info = choose_model(model)
-        attrs = {f"momentum_{k}" if k != "bound" else "momentum_error_bound": v for k, v in info.items()}
-        if choice == "quasi_steady":
-            ds = solve_quasi_steady(model)
-            ds.attrs.update(attrs, momentum_model=choice)
-            return ds
-    settings, grid = model.settings, model.grid
-    system, y0 = build_coupled(model)
-    regime = warn_if_not_flowing(system.momentum.rheology, system.momentum.angle)
-    steady_rate = None
-    if settings["stop_at_steady"] and regime == "flowing":
-        quasi = SegregationSystem(system.operator, model.flow)
-        steady_rate = settings["steady_tol"] / reference_time(grid, quasi, system.split(y0)[0])
-    times = output_times(settings)
-    with step_limit(settings):
-        run = integrate(system, y0, times, settings["rtol"], settings["atol"], steady_rate,
-                        max_steps=settings["max_steps"])
-    f, u = system.split(run.states)
-    ds = to_dataset(model, dataclasses.replace(run, states=f))
-    ds["u_x"] = (("time", "y"), u, {"units": "sqrt(g*d)", "long_name": "down-slope velocity (cell centre)"})
-    ds["shear_rate"] = (
-        ("time", "y"),
-        np.array([_cell_shear_rate(system.momentum, v, system.d_mix(c), c) for v, c in zip(u, f)]),
-        {"units": "sqrt(g/d)", "long_name": "shear rate du/dy (cell centre, mean of the two faces)"},
-    )
-    outcome = classify(system.momentum, u[-1], system.d_mix(f[-1]), f=f[-1])
-    ds.attrs.update(attrs, momentum_model="transient", momentum_outcome=outcome)
-    log.info("momentum transient: the layer is %s at t = %.6g", outcome, run.times[-1])
-    return ds

@@ -10,13 +10,11 @@ base and surface fluxes are exactly zero, so v_seg is never needed where it dive
 * f_i^- (f_i^+) is the value of cell i (i + 1) reconstructed at face i, upwind-biased for the
   species it carries (large grains rise from below, small grains sink from above): the kappa =
   1/3 face value with a smooth limiter (:func:`smooth_limiter`), third order where the limiter
-  is inactive, zero offset at an extremum. At Pe = 100 on 200 cells it brings the largest
-  error against Cole-Hopf from 1.9e-3 (the van Leer slope 2 a b / (a + b)) to 8.0e-4. The two
-  wall cells have one neighbour only: their slope is :func:`wall_slope` (the one-sided
-  difference, limited by the room left before the bound on the wall side) times
-  :func:`wall_damping` (which switches it off where the wall face's cell Peclet number is
-  large). A zero wall slope makes the wall cells first order (constant model, Pe = 60, 200
-  cells, mixed start: error 4.8e-3 in the wall cell against 1.1e-4 in its neighbour).
+  is inactive, zero offset at an extremum (less numerical diffusion at the fronts than van
+  Leer's slopes: docs/numerics.md). The two wall cells have one neighbour only: their slope is
+  :func:`wall_slope` (the one-sided difference, limited by the room left before the bound on
+  the wall side) times :func:`wall_damping` (which switches it off where the wall face's cell
+  Peclet number is large); a zero wall slope would make the wall cells first order.
   The reconstruction stays between the neighbouring cell values.
 * Large grains rise from the cell below, small grains sink from the cell above: the segregation
   flux is increasing in f^- and decreasing in f^+ (monotone, Gray-Thornton splitting), and it
@@ -68,10 +66,9 @@ def wall_slope(wall: float, inner: float):
     stay between its neighbour and the bound, and a wall cell at 0 or 1 has zero slope. sigma is
     C^1 (also at b = 0, where d switches) with d sigma / db = (d / T)^3 and d sigma / dd =
     (b / T)^3, T = sqrt(b^2 + d^2), both of magnitude <= 1, so it stays Newton-friendly where
-    round-off noise sits next to a bound (a clipped extrapolation does not). The earlier
-    b d / (|b| + d) squeezed the slope too early: in the base boundary layer of a mixed start
-    (constant model, Pe = 100, 200 cells, t = 0.05) it cut the slope by 28 % and left an error
-    of 3.0e-3 in the wall cell, against 9e-4 in any cell with this form (docs/numerics.md).
+    round-off noise sits next to a bound (a clipped extrapolation does not). A sharper squeeze
+    (b d / (|b| + d)) cut the slope too early in the base boundary layer of a mixed start
+    (docs/numerics.md, wall cells).
     Plain scalar arithmetic (the compiled path jit-compiles this very function).
     """
     b = inner - wall

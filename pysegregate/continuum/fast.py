@@ -20,11 +20,9 @@ objects on arrays); the banded LU (the unblocked algorithm of LAPACK's ``dgbtf2`
 multiplying by the pivots' reciprocals, where the reference calls LAPACK through SciPy); the Newton
 iteration and the step loop (state in arrays allocated once, statistics in an array, status codes
 where the reference uses objects, dictionaries, exceptions and logging; the steady and settle
-stops; output collection); the bounds check; and, as loops, the scaled maximum and the banded |J|
-|y| of the round-off cap. numba allocates the temporaries of array expressions: applied to whole
-arrays inside the compiled loop, the shared formulas cost 21 to 25 % of the benchmark's time, the
-reference's sliced round-off sum 2 to 8 % and its scaled maximum 2 to 3 %; applied cell by cell
-they cost nothing measurable (``benchmarks/bench_continuum.py --against``).
+stops, the steady polish; output collection); the bounds check; and, as loops, the scaled
+maximum and the banded |J| |y| of the round-off cap. numba allocates the temporaries of array
+expressions, so the shared formulas are applied cell by cell (docs/numerics.md, the fast path).
 
 Right-hand side and Jacobian are bit-for-bit those of the reference; the LU solves differ in the
 last bits, so the two paths take the same steps and agree to round-off, except that a step whose
@@ -75,8 +73,9 @@ from pysegregate.continuum.flow import QuasiSteadyFlow
 __all__ = ["fast_model", "integrate_fast"]
 
 _JIT = dict(cache=True, error_model="numpy", nogil=True)
-_STATS = ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
-          "rhs_evaluations", "jacobian_evaluations")
+# positions of the statistics in the kernels' counter array (the order of timestep.STATS)
+(_STEPS, _REJECTED_ERROR, _REJECTED_CHECK, _LANDED, _NEWTON_FAILURES, _NEWTON_ITERATIONS, _RHS,
+ _JACOBIANS) = range(len(ts.STATS))
 _KL = _KU = 2
 _OK, _UNDERFLOW, _SINGULAR, _STEP_LIMIT = 0, 1, 2, 3
 
@@ -96,6 +95,7 @@ _jit = njit(**_JIT)
 _wall_slope, _wall_damping = _jit(wall_slope), _jit(wall_damping)
 _limiter, _limiter_gradient = _jit(smooth_limiter), _jit(smooth_limiter_gradient)
 _newton_verdict, _step_end, _underflow = _jit(ts.newton_verdict), _jit(ts.step_end), _jit(ts.underflow)
+_newton_tolerance = _jit(ts.newton_tolerance)
 _shrink_after_error, _growth_after_step = _jit(ts.shrink_after_error), _jit(ts.growth_after_step)
 _initial_step, _roundoff_cap = _jit(ts.initial_step), _jit(ts.roundoff_cap)
 _newton_scale, _error_scale = _jit(ts.newton_scale), _jit(ts.error_scale)
@@ -103,30 +103,33 @@ _first_stage, _second_stage = _jit(ts.first_stage), _jit(ts.second_stage)
 _error_rhs, _step_curvature, _hermite = _jit(ts.error_rhs), _jit(ts.step_curvature), _jit(ts.hermite)
 
 
+#: The closures the kernels implement: class -> (kernel kind, two parameters). Kinds: segregation
+#: 0 constant mobility q, 1 particle force (prefactor, k); diffusion 0 constant D, 1 shear-rate (b, r).
+_SEGREGATION_KERNELS = {
+    ConstantSegregation: lambda c: (0, float(c.q), 0.0),
+    ParticleForceSegregation: lambda c: (1, float(c.prefactor), float(c.k)),
+}
+_DIFFUSION_KERNELS = {
+    ConstantDiffusion: lambda c: (0, float(c.D), 0.0),
+    ShearRateDiffusion: lambda c: (1, float(c.b), float(c.size_ratio)),
+}
+
+
 def fast_model(system):
     """The kernel parameters of a :class:`~.discretisation.SegregationSystem`, or None.
 
     Returns ``(dy, seg_kind, seg_a, seg_b, dif_kind, dif_a, dif_b, flow_kind, r, gammadot_mono,
-    tau)`` (kinds: 0 constant, 1 particle_force / shear_rate; flow 0 none, 1 quasi-steady), or
-    None if a closure or the flow model is not one the kernels implement.
+    tau)`` (kinds of :data:`_SEGREGATION_KERNELS` and :data:`_DIFFUSION_KERNELS`; flow 0 none,
+    1 quasi-steady), or None if a closure or the flow model is not one the kernels implement.
+    Whether the flow is needed is what the closures declare (``needs_flow``).
     """
     op, flow = system.operator, system.flow
     seg, dif = op.segregation, op.diffusion
+    if type(seg) not in _SEGREGATION_KERNELS or type(dif) not in _DIFFUSION_KERNELS:
+        return None
     empty = np.zeros(op.grid.cells - 1)
-    if type(seg) is ConstantSegregation:
-        seg_params = (0, float(seg.q), 0.0)
-    elif type(seg) is ParticleForceSegregation:
-        seg_params = (1, float(seg.prefactor), float(seg.k))
-    else:
-        return None
-    if type(dif) is ConstantDiffusion:
-        dif_params = (0, float(dif.D), 0.0)
-    elif type(dif) is ShearRateDiffusion:
-        dif_params = (1, float(dif.b), float(dif.size_ratio))
-    else:
-        return None
     if flow is None:
-        if seg_params[0] or dif_params[0]:
+        if seg.needs_flow or dif.needs_flow:
             return None
         flow_params = (0, 1.0, empty, empty)
     elif type(flow) is QuasiSteadyFlow:
@@ -134,7 +137,7 @@ def fast_model(system):
                        np.ascontiguousarray(flow.tau, float))
     else:
         return None
-    return (float(op.grid.dy), *seg_params, *dif_params, *flow_params)
+    return (float(op.grid.dy), *_SEGREGATION_KERNELS[type(seg)](seg), *_DIFFUSION_KERNELS[type(dif)](dif), *flow_params)
 
 
 def integrate_fast(model, y0, output_times, rtol, atol, steady_rate=None, h0=None, *,
@@ -150,7 +153,7 @@ def integrate_fast(model, y0, output_times, rtol, atol, steady_rate=None, h0=Non
         y, out_t, float(rtol), float(atol), -1.0 if steady_rate is None else float(steady_rate),
         np.nan if h0 is None else float(h0), model,
         -1.0 if settle_rate is None else float(settle_rate), -1 if max_steps is None else int(max_steps))
-    ts.log.debug("numba path: t = %.6g after %d steps", t, stats[0])
+    ts.log.debug("numba path: t = %.6g after %d steps", t, stats[_STEPS])
     if status == _UNDERFLOW:
         raise ts.SolverError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
     if status == _SINGULAR:
@@ -159,7 +162,7 @@ def integrate_fast(model, y0, output_times, rtol, atol, steady_rate=None, h0=Non
         raise ts.StepLimitError(ts.step_limit_message(max_steps, t, out_t[-1]))
     return ts.Trajectory(out_t[:kept][:count], states[:count].copy(),
                          None if np.isnan(steady_time) else float(steady_time),
-                         {name: int(value) for name, value in zip(_STATS, stats)})
+                         {name: int(value) for name, value in zip(ts.STATS, stats)})
 
 
 @njit(**_JIT)
@@ -391,8 +394,8 @@ def _newton(c, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats
     previous = -1.0
     for _ in range(ts.NEWTON_MAXITER):
         _rhs(x, model, work)
-        stats[5] += 1
-        stats[4] += 1
+        stats[_RHS] += 1
+        stats[_NEWTON_ITERATIONS] += 1
         for i in range(n):
             work[i] = c[i] + dh * work[i] - x[i]
         delta = _lu_solve(lu, piv, inv_diag, work)
@@ -402,6 +405,31 @@ def _newton(c, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats
         if verdict != ts.CONTINUE:
             return verdict == ts.CONVERGED
         previous = size
+    return False
+
+
+@njit(**_JIT)
+def _steady_polish(y, h, scale, model, lu, piv, inv_diag, stats, x, work):
+    """``timestep.steady_polish`` into ``x``; True if it converged within the bounds."""
+    n = y.size
+    big = ts.POLISH_STEP * h
+    x[:] = y
+    for _ in range(ts.POLISH_MAXITER):
+        jac = _jacobian(x, model)
+        stats[_JACOBIANS] += 1
+        if _factor(jac, big / ts.D, lu, piv, inv_diag) != 0:
+            return False
+        _rhs(x, model, work)
+        stats[_RHS] += 1
+        for i in range(n):
+            work[i] *= big
+        delta = _lu_solve(lu, piv, inv_diag, work)
+        x += delta
+        size = _scaled_max(delta, scale)
+        if not np.isfinite(size):
+            return False
+        if size < ts.POLISH_CONVERGED:
+            return _check(x)
     return False
 
 
@@ -416,7 +444,7 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
     n, n_out = y.size, out_t.size
     y = y.copy()
     states = np.empty((n_out, n))
-    stats = np.zeros(7, np.int64)  # in the order of _STATS
+    stats = np.zeros(len(ts.STATS), np.int64)  # in the order of timestep.STATS
     lu, piv, inv_diag = np.empty((n, 2 * _KL + _KU + 1)).T, np.empty(n, np.int64), np.empty(n)
     quadratic = np.array([-1.0])
     z0, zg, z1, yg, y1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
@@ -428,7 +456,7 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
         k += 1
     t, t_end = 0.0, out_t[-1]
     _rhs(y, model, z0)
-    stats[5] += 1
+    stats[_RHS] += 1
     if np.isnan(h0):
         h0 = _initial_step(y, z0, rtol, atol, t_end)
     h = h_first = min(h0, t_end)
@@ -436,37 +464,40 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
     jac = np.empty((5, n))
     need_jac, fresh, failed = True, True, False
     h_cap = np.inf
+    retry_rate = np.inf
+    tol = ts.NEWTON_TOL
     while k < n_out:
         for i in range(n):
             scale[i] = _newton_scale(y[i], rtol, atol)
         if need_jac:
             jac = _jacobian(y, model)
-            stats[6] += 1
+            stats[_JACOBIANS] += 1
             need_jac, fresh = False, True
             h_cap = _roundoff_step(jac, y, scale)
-        capped = h >= h_cap
-        t_new = _step_end(t, min(h, h_cap), out_t[k], t_end)
+        cap = h_cap * (tol / ts.NEWTON_TOL)
+        capped = h >= cap
+        t_new = _step_end(t, min(h, cap), out_t[k], t_end)
         h = t_new - t
         if _underflow(t, h, h_first):
             return states, k, n_out, steady_time, stats, _UNDERFLOW, t, h
         if _factor(jac, h, lu, piv, inv_diag) != 0:
             return states, k, n_out, steady_time, stats, _SINGULAR, t, h
-        iterations = stats[4]
+        iterations = stats[_NEWTON_ITERATIONS]
         dh = ts.D * h
         for i in range(n):
             c[i], guess[i] = _first_stage(y[i], z0[i], previous[i], h)
-        ok = _newton(c, guess, dh, scale, ts.NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats, yg, work)
+        ok = _newton(c, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats, yg, work)
         if ok:
             for i in range(n):
                 zg[i], rhs_1[i], guess[i] = _second_stage(y[i], z0[i], yg[i], h)
-            ok = _newton(rhs_1, guess, dh, scale, ts.NEWTON_TOL, model, lu, piv, inv_diag, quadratic, stats,
+            ok = _newton(rhs_1, guess, dh, scale, tol, model, lu, piv, inv_diag, quadratic, stats,
                          y1, work)
             if ok and not _check(y1):
                 if _newton(rhs_1, y1, dh, scale, ts.POLISH_TOL, model, lu, piv, inv_diag, quadratic, stats,
                            polished, work):
                     y1[:] = polished
         if not ok:
-            stats[3] += 1
+            stats[_NEWTON_FAILURES] += 1
             failed = True
             if fresh:
                 h *= 0.25
@@ -477,13 +508,21 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
             bound[i] = _error_scale(y[i], y1[i], rtol, atol)
         err = _scaled_max(_lu_solve(lu, piv, inv_diag, est), bound)
         if not err <= 1.0:
-            stats[1] += 1
+            stats[_REJECTED_ERROR] += 1
             h *= _shrink_after_error(err)
             continue
         if not _check(y1):
-            stats[2] += 1
+            stats[_REJECTED_CHECK] += 1
             h *= 0.5
             continue
+        if out_t[k] < t_new:  # an output inside the step: does the interpolant meet y_g?
+            miss = 0.0
+            for i in range(n):
+                miss = max(miss, abs(_hermite(y[i], z0[i], y1[i], z1[i], h, ts.GAMMA) - yg[i]) / bound[i])
+            if not miss <= 1.0:
+                stats[_LANDED] += 1
+                h = out_t[k] - t
+                continue
         j = k
         bad = -1
         while j < n_out and out_t[j] <= t_new:
@@ -494,7 +533,7 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
                 bad = j
             j += 1
         if bad >= 0:
-            stats[2] += 1
+            stats[_REJECTED_CHECK] += 1
             h = out_t[bad] - t
             continue
         k = j
@@ -502,11 +541,12 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
         for i in range(n):
             previous[i] = _step_curvature(y[i], y1[i], z1[i], h)
             y[i] = y1[i]
-        stats[0] += 1
+        tol = _newton_tolerance(err, rtol)
+        stats[_STEPS] += 1
         _rhs(y, model, z0)
-        stats[5] += 1
+        stats[_RHS] += 1
         fresh = False
-        if stats[4] - iterations > 2:
+        if stats[_NEWTON_ITERATIONS] - iterations > 2:
             need_jac = True
         rate = np.max(np.abs(z0))
         if steady_rate >= 0.0 and np.isnan(steady_time) and rate < steady_rate:
@@ -514,15 +554,22 @@ def _run(y, out_t, rtol, atol, steady_rate, h0, model, settle_rate, max_steps):
             stop = np.searchsorted(out_t[:n_out], t, side="left")
             if stop < n_out:
                 n_out = stop + 1
-        if settle_rate >= 0.0 and rate < settle_rate and (capped or failed) and k < n_out:
-            if np.isnan(steady_time):
-                steady_time = t
-            for j in range(k, n_out):
-                states[j] = y
-            k = n_out
-            break
+        if settle_rate >= 0.0 and rate < min(settle_rate, retry_rate) and k < n_out:
+            for i in range(n):
+                scale[i] = _newton_scale(y[i], rtol, atol)
+            polished_ok = _steady_polish(y, h, scale, model, lu, piv, inv_diag, stats, polished, work)
+            retry_rate = 0.1 * rate
+            if polished_ok or capped or failed:
+                if polished_ok:
+                    y[:] = polished
+                if np.isnan(steady_time):
+                    steady_time = t
+                for j in range(k, n_out):
+                    states[j] = y
+                k = n_out
+                break
         failed = False
-        if max_steps >= 0 and stats[0] >= max_steps and k < n_out:
+        if max_steps >= 0 and stats[_STEPS] >= max_steps and k < n_out:
             return states, k, n_out, steady_time, stats, _STEP_LIMIT, t, h
         h *= _growth_after_step(err)
     return states, k, n_out, steady_time, stats, _OK, t, h

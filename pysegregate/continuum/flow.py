@@ -38,10 +38,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pysegregate.continuum.closures import RHO, JopRheology
+from pysegregate.continuum.closures import RHO, JopRheology, d_mix
 from pysegregate.continuum.grid import Grid
 
-__all__ = ["FlowState", "FrozenFlow", "QuasiSteadyFlow"]
+__all__ = ["FlowState", "FrozenFlow", "QuasiSteadyFlow", "bagnold_kinematics"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,26 @@ class FrozenFlow:
         return self.flow
 
 
+def bagnold_kinematics(grid: Grid, root_scale: float, inertial, diameter, slip=0.0, depth=None):
+    """u_x and du/dy at the cell centres of the steady chute flow gammadot = I sqrt(P / rho) / d_mix.
+
+    P / rho = phi g cos(theta) e with e the depth H - y (equal densities), so gammadot =
+    I root_scale sqrt(e) / d_mix with ``root_scale`` = sqrt(phi cos(theta)); u_x = u_b + int_0^y
+    gammadot dy', integrated exactly within each cell at the cell's I and d_mix (the e^(1/2)
+    profile). ``inertial``, ``diameter`` broadcast over (..., cells); ``slip`` is the basal velocity
+    u_b (..., 1); ``depth`` gives e at each cell's lower face (..., cells) when the density varies
+    (e falls by dy across every cell), by default H - y.
+    """
+    coeff = root_scale * inertial / diameter
+    if depth is None:
+        lower, centre = grid.height - np.arange(grid.cells) * grid.dy, grid.height - grid.centres
+    else:
+        lower, centre = depth, depth - 0.5 * grid.dy
+    increments = coeff * (2.0 / 3.0) * (lower**1.5 - np.maximum(lower - grid.dy, 0.0) ** 1.5)
+    half = coeff * (2.0 / 3.0) * (lower**1.5 - centre**1.5)  # from the lower face to the centre
+    return slip + np.cumsum(increments, axis=-1) - increments + half, coeff * np.sqrt(centre)
+
+
 class QuasiSteadyFlow:
     """Steady, fully developed flow at every instant (the paper's model).
 
@@ -95,26 +115,24 @@ class QuasiSteadyFlow:
 
     def __init__(self, grid: Grid, angle: float, phi: float, rheology: JopRheology, size_ratio: float):
         depth = grid.height - grid.faces
+        self.grid = grid
         self.inertial_number = rheology.inertial_number(math.tan(angle))
         self.size_ratio = size_ratio
+        self.root_scale = math.sqrt(phi * math.cos(angle))
         self.tau = phi * RHO * math.sin(angle) * depth
         self.gammadot_mono = self.inertial_number * np.sqrt(phi * math.cos(angle) * depth)
 
+    @classmethod
+    def from_sections(cls, grid: Grid, flow, rheology, mixture) -> "QuasiSteadyFlow":
+        """Build from the scene's ``flow``, ``rheology`` (its small-grain law) and ``mixture`` sections."""
+        return cls(grid, flow.angle, flow.phi, JopRheology.from_section(rheology), mixture.size_ratio)
+
     def state(self, f: np.ndarray) -> FlowState:
         """Flow for the cell composition ``f``."""
-        dmix = 1.0 + (self.size_ratio - 1.0) * 0.5 * (f[1:] + f[:-1])
+        dmix = d_mix(0.5 * (f[1:] + f[:-1]), self.size_ratio)
         gammadot = self.gammadot_mono / dmix
         return FlowState(gammadot, self.tau, -gammadot * (self.size_ratio - 1.0) / dmix)
 
-    @classmethod
-    def from_scene(cls, scene: dict, grid: Grid) -> "QuasiSteadyFlow":
-        """Build from the ``flow``, ``rheology`` and ``mixture`` sections."""
-        flow = scene["flow"]
-        return cls(
-            grid,
-            math.radians(flow["angle_deg"]),
-            flow["phi"],
-            JopRheology.from_scene(scene),
-            scene["mixture"]["size_ratio"],
-        )
-
+    def kinematics(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """u_x and du/dy at the cell centres for compositions ``f`` (..., cells); no slip."""
+        return bagnold_kinematics(self.grid, self.root_scale, self.inertial_number, d_mix(f, self.size_ratio))

@@ -28,14 +28,11 @@ fraction y / H of the DEM's solids lies (from its ``phi(y, t)``, smoothed like t
 kinematics are sampled at Y and the centres of mass are reported at Y, so that the prediction's
 y_com follows the DEM layer's swelling as it starts to flow and its compaction later.
 
-Also here: :func:`quasi_steady_kinematics`, the velocity and shear-rate profiles of the
-quasi-steady prediction (u_x = int_0^y gammadot dy', no slip).
+The runner is :func:`~.runners.run_dem_kinematics`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,19 +42,9 @@ import xarray as xr
 from pysegregate.continuum.discretisation import BANDS, SegregationOperator, SegregationSystem
 from pysegregate.continuum.flow import FlowState
 from pysegregate.continuum.grid import Grid
-from pysegregate.continuum.model import Model
 from pysegregate.scene import SceneError
 
-__all__ = [
-    "KINEMATIC_VARIABLES",
-    "DemFlowState",
-    "DemKinematics",
-    "KinematicSystem",
-    "smooth_fields",
-    "quasi_steady_kinematics",
-    "kinematics_variables",
-    "solve_dem",
-]
+__all__ = ["KINEMATIC_VARIABLES", "DemFlowState", "DemKinematics", "KinematicSystem", "smooth_fields"]
 
 KINEMATIC_VARIABLES = ("shear_rate", "pressure", "shear_stress")
 """Fields variables the ``dem`` kinematics need (signed shear rate, wall-normal stress, sigma_xy)."""
@@ -197,23 +184,21 @@ class DemKinematics:
         return self.at(self.cell_heights, t)
 
     @classmethod
-    def from_scene(cls, scene: dict, grid: Grid) -> "DemKinematics":
-        """Build from the scene's ``momentum`` section (``model: dem``)."""
+    def from_section(cls, momentum, grid: Grid, t_end: float) -> "DemKinematics":
+        """Read the fields file of the scene's ``momentum`` section (``model: dem``) for a run to ``t_end``."""
         from pysegregate.io import read_netcdf
 
-        mom = scene["momentum"]
-        path = Path(mom["fields"])
+        path = Path(momentum.fields)
         if not path.is_file():
             raise SceneError(f"momentum.fields = {str(path)!r}: no such file (reduced DEM fields netCDF)")
         fields = read_netcdf(path)
         t_last = float(fields["time"].values[-1])
-        t_end = float(scene["continuum"]["t_end"])
         if t_end > t_last * (1.0 + _TIME_SLACK) + _TIME_SLACK:
             raise SceneError(
                 f"continuum.t_end = {t_end:g} is beyond the last time of momentum.fields = {str(path)!r} "
                 f"({t_last:g} sqrt(d/g)): the dem kinematics are known only up to it")
-        return cls(fields, grid, mom["time_window"], mom["height_smoothing"], mom["shear_rate_floor"],
-                   mom["stress_floor"], mom["dilation"], source=repr(str(path)))
+        return cls(fields, grid, momentum.time_window, momentum.height_smoothing, momentum.shear_rate_floor,
+                   momentum.stress_floor, momentum.dilation, source=repr(str(path)))
 
 
 class KinematicSystem:
@@ -243,80 +228,3 @@ class KinematicSystem:
     def check(y: np.ndarray) -> bool:
         """The bounds of f (:meth:`~.discretisation.SegregationSystem.check`)."""
         return SegregationSystem.check(y[:-1])
-
-
-def quasi_steady_kinematics(model: Model, f: np.ndarray) -> dict | None:
-    """u_x and du/dy at the cell centres of the quasi-steady flow for compositions ``f`` (time, y).
-
-    gammadot = I sqrt(P / rho) / d_mix with P = phi rho g cos(theta) (H - y) and the uniform
-    I of mu(I) = tan(theta) (the paper's model); u_x = int_0^y gammadot dy' (no slip; exact
-    integral of the (H - y)^(1/2) profile within each cell at its d_mix). With a mixture rheology
-    (:mod:`~.mixture_rheology`) its I(f) and basal slip. ``None`` outside the steady flowing range
-    (no steady flow to report).
-    """
-    grid, angle, rheology = model.grid, model.angle, model.rheology
-    if not rheology.mu_s < math.tan(angle) < rheology.mu_m:
-        return None
-    if model.mixture_rheology is not None:
-        u, rate = model.flow.velocity(f)
-        return {"u_x": u, "shear_rate": rate}
-    inertial = rheology.inertial_number(math.tan(angle))
-    scale = inertial * math.sqrt(model.phi * math.cos(angle))
-    d_mix = 1.0 + (model.size_ratio - 1.0) * f
-    depth = grid.height - grid.centres
-    rate = scale * np.sqrt(depth) / d_mix
-    lower = grid.height - np.arange(grid.cells) * grid.dy  # depth at each cell's lower face
-    # int over a cell of sqrt(H - y) dy = (2/3) (s_low^1.5 - s_high^1.5)
-    increments = scale * (2.0 / 3.0) * (lower**1.5 - np.maximum(lower - grid.dy, 0.0) ** 1.5) / d_mix
-    below = np.cumsum(increments, axis=-1) - increments
-    half = scale * (2.0 / 3.0) * (lower**1.5 - depth**1.5) / d_mix  # from the lower face to the centre
-    return {"u_x": below + half, "shear_rate": rate}
-
-
-def kinematics_variables(u: np.ndarray | None, rate: np.ndarray, what: str) -> dict:
-    """The ``u_x`` and ``shear_rate`` variables (time, y) of a prediction, with attributes."""
-    out = {"shear_rate": (("time", "y"), rate, {"units": "sqrt(g/d)", "long_name": f"shear rate du/dy (cell centre, {what})"})}
-    if u is not None:
-        out["u_x"] = (("time", "y"), u, {"units": "sqrt(g*d)", "long_name": f"down-slope velocity (cell centre, {what})"})
-    return out
-
-
-def solve_dem(model: Model) -> xr.Dataset:
-    """Solve a model with ``momentum: dem``.
-
-    Returns
-    -------
-    xarray.Dataset
-        As :func:`~.solve.solve` (``stop_at_steady`` is not used: the run ends at ``t_end``), plus
-        the DEM kinematics at the cell centres: ``u_x``, ``shear_rate``, ``phi`` (when the fields
-        have them), ``height`` (the physical height of the cell centres: the centres themselves
-        unless ``dilation``) and the attribute ``momentum_model = dem``. With ``dilation``,
-        ``y_com_L`` and ``y_com_S`` are centres of mass at the physical heights and ``f_L`` is
-        interpolated from the physical heights of the cells back to the fixed cell centres (the
-        heights of the DEM bins; constant beyond the first and last cell).
-    """
-    from pysegregate.continuum.solve import output_times, to_dataset
-    from pysegregate.continuum.timestep import integrate
-
-    settings, grid, kinematics = model.settings, model.grid, model.kinematics
-    system = KinematicSystem(SegregationOperator(grid, model.segregation, model.diffusion), kinematics)
-    f0 = model.initial_profile()
-    run = integrate(system, np.append(f0, 0.0), output_times(settings), settings["rtol"], settings["atol"])
-    f = run.states[:, :-1]
-    ds = to_dataset(model, dataclasses.replace(run, states=f))
-    heights = np.array([kinematics.heights(t) for t in run.times])
-    for name, weights in (("y_com_L", f), ("y_com_S", 1.0 - f)):
-        ds[name].values[:] = np.sum(weights * heights, axis=1) / np.sum(weights, axis=1)
-    if model.momentum_settings["dilation"]:  # f_L at the fixed heights of the cell centres
-        ds["f_L"].values[:] = [np.interp(grid.centres, h, row) for h, row in zip(heights, f)]
-
-    def cells(x):
-        return np.array([kinematics.at(x, t) for t in run.times])
-
-    u = None if kinematics.cell_u is None else cells(kinematics.cell_u)
-    ds = ds.assign(kinematics_variables(u, cells(kinematics.cell_shear_rate), "DEM, smoothed"))
-    if kinematics.cell_phi is not None:
-        ds["phi"] = (("time", "y"), cells(kinematics.cell_phi), {"units": "1", "long_name": "solids volume fraction (DEM, smoothed)"})
-    ds["height"] = (("time", "y"), heights, {"units": "d", "long_name": "physical height of the cell centre above the base"})
-    ds.attrs.update(momentum_model="dem")
-    return ds

@@ -26,26 +26,22 @@ length l(f_0) = u_b(f_0) / gammadot_b(f_0) (:meth:`MixtureRheology.slip_length`)
 steady base shear rate of the lowest cell's composition: the base slips only as it shears (none at
 rest), and at u_b(f_0) in the steady flow, as here. There the slip does change the shear history.
 
-:func:`fit_mixture_rheology` measures I(f) and u_b(f_0) in reduced DEM fields with stresses
-(local, time-smoothed values in the bulk bins, least-squares lines in f) and returns the
-``rheology`` section; mu_s and mu_m stay fixed (at a single angle only I(tan(theta)) is
-measured, as in the calibration's I0 matching).
+:func:`pysegregate.analysis.rheology.fit_mixture_rheology` measures I(f) and u_b(f_0) in
+reduced DEM fields.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Sequence
 
 import numpy as np
-import xarray as xr
 
-from pysegregate.continuum.closures import RHO, JopRheology
-from pysegregate.continuum.flow import FlowState
+from pysegregate.continuum.closures import RHO, JopRheology, d_mix
+from pysegregate.continuum.flow import FlowState, bagnold_kinematics
 from pysegregate.continuum.grid import Grid
 from pysegregate.scene import SceneError
 
-__all__ = ["MixtureRheology", "MixtureQuasiSteadyFlow", "fit_mixture_rheology"]
+__all__ = ["MixtureRheology", "MixtureQuasiSteadyFlow"]
 
 
 class MixtureRheology:
@@ -109,16 +105,12 @@ class MixtureRheology:
             length / d_base)
 
     @classmethod
-    def from_scene(cls, scene: dict) -> "MixtureRheology":
+    def from_section(cls, rheology) -> "MixtureRheology":
         """Build from the ``rheology`` section (null large values: the small ones)."""
-        r = scene["rheology"]
-        small = JopRheology.from_scene(scene)
-        large = JopRheology(_or(r.get("mu_s_large"), small.mu_s), small.mu_m, _or(r.get("I0_large"), small.I0))
-        return cls(small, large, r.get("slip_small", 0.0), r.get("slip_large", 0.0))
-
-
-def _or(value, default):
-    return default if value is None else value
+        small = JopRheology.from_section(rheology)
+        large = JopRheology(small.mu_s if rheology.mu_s_large is None else rheology.mu_s_large, small.mu_m,
+                            small.I0 if rheology.I0_large is None else rheology.I0_large)
+        return cls(small, large, rheology.slip_small, rheology.slip_large)
 
 
 class MixtureQuasiSteadyFlow:
@@ -144,94 +136,21 @@ class MixtureQuasiSteadyFlow:
         self.root = np.sqrt(phi * math.cos(angle) * depth)  # sqrt(P / rho) at the faces
         self.root_scale = math.sqrt(phi * math.cos(angle))
 
+    @classmethod
+    def from_sections(cls, grid: Grid, flow, rheology, mixture) -> "MixtureQuasiSteadyFlow":
+        """Build from the scene's ``flow``, ``rheology`` and ``mixture`` sections."""
+        return cls(grid, flow.angle, flow.phi, MixtureRheology.from_section(rheology), mixture.size_ratio)
+
     def state(self, f: np.ndarray) -> FlowState:
         """Flow at the faces for the cell composition ``f`` (d gammadot / d f_face included)."""
         face = 0.5 * (f[1:] + f[:-1])
         inertial, slope = self.rheology.inertial_number(self.mu, face)
-        dmix = 1.0 + (self.size_ratio - 1.0) * face
+        dmix = d_mix(face, self.size_ratio)
         gammadot = inertial * self.root / dmix
         return FlowState(gammadot, self.tau, self.root * (slope / dmix - inertial * (self.size_ratio - 1.0) / dmix**2))
 
-    def velocity(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """u_x and du/dy at the cell centres for compositions ``f`` (..., cells)."""
-        g = self.grid
+    def kinematics(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """u_x and du/dy at the cell centres for compositions ``f`` (..., cells), with the basal slip."""
         inertial = self.rheology.inertial_number(self.mu, f)[0]
-        dmix = 1.0 + (self.size_ratio - 1.0) * f
-        lower = g.height - np.arange(g.cells) * g.dy
-        centre = g.height - g.centres
-        coeff = self.root_scale * inertial / dmix
-        increments = coeff * (2.0 / 3.0) * (lower**1.5 - np.maximum(lower - g.dy, 0.0) ** 1.5)
-        half = coeff * (2.0 / 3.0) * (lower**1.5 - centre**1.5)
-        u = self.rheology.slip(f[..., :1]) + np.cumsum(increments, axis=-1) - increments + half
-        return u, coeff * np.sqrt(centre)
-
-    @classmethod
-    def from_scene(cls, scene: dict, grid: Grid) -> "MixtureQuasiSteadyFlow":
-        """Build from the ``flow``, ``rheology`` and ``mixture`` sections."""
-        flow = scene["flow"]
-        return cls(grid, math.radians(flow["angle_deg"]), flow["phi"], MixtureRheology.from_scene(scene),
-                   scene["mixture"]["size_ratio"])
-
-
-def _line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float, int]:
-    """Least-squares line y = a + b x: values at x = 0 and 1, RMS residual, points."""
-    ok = np.isfinite(x) & np.isfinite(y)
-    b, a = np.polyfit(x[ok], y[ok], 1)
-    return float(a), float(a + b), float(np.sqrt(np.mean((y[ok] - a - b * x[ok]) ** 2))), int(ok.sum())
-
-
-def fit_mixture_rheology(fields: Sequence[xr.Dataset], rheology: dict, time_window: float = 50.0,
-                         exclude_base: float = 1.0, exclude_surface: float = 2.5, t_min: float = 50.0) -> dict:
-    """Measure I(f) in the bulk and the basal slip u_b(f_0) in DEM fields; return the rheology.
-
-    Parameters
-    ----------
-    fields : sequence of xarray.Dataset
-        Reduced DEM fields with ``inertial_number``, ``u_x``, ``shear_rate``, ``f_L`` (one angle
-        and size ratio).
-    rheology : dict
-        The scene's ``rheology`` (mu_s, mu_m kept; they set I0(f) from the measured I(f)).
-    time_window : float
-        Running mean in time before the local values are pooled (see
-        :func:`~.kinematics.smooth_fields`).
-    exclude_base, exclude_surface : float
-        Bulk bins: centres above ``exclude_base`` and below the median free surface minus
-        ``exclude_surface``.
-    t_min : float
-        Frames before this time (the start-up from rest) are left out.
-
-    Returns
-    -------
-    dict
-        ``rheology`` (mu_s, mu_m, I0, I0_large, slip_small, slip_large) and ``measured``
-        (I and u_b at f = 0 and 1, RMS scatter about the lines, number of points).
-    """
-    from pysegregate.continuum.kinematics import smooth_fields
-    from pysegregate.analysis.fields import scene_of
-
-    pooled = {"I": ([], []), "slip": ([], [])}
-    angles = set()
-    for ds in fields:
-        angles.add(float(scene_of(ds)["flow"]["angle_deg"]))
-        t, y = ds["time"].values, ds["y"].values
-        later = t >= t_min
-        smooth = {k: smooth_fields(ds[k].values, t, y, time_window, 0.0)[later]
-                  for k in ("inertial_number", "f_L", "u_x", "shear_rate")}
-        bulk = (y > exclude_base) & (y < np.median(ds["free_surface"].values) - exclude_surface)
-        pooled["I"][0].append(smooth["f_L"][:, bulk].ravel())
-        pooled["I"][1].append(smooth["inertial_number"][:, bulk].ravel())
-        # slip: the lowest bin's velocity extrapolated to the base top with its shear rate
-        pooled["slip"][0].append(smooth["f_L"][:, 0])
-        pooled["slip"][1].append(smooth["u_x"][:, 0] - y[0] * smooth["shear_rate"][:, 0])
-    if len(angles) != 1:
-        raise ValueError(f"fit_mixture_rheology: the fields have several angles {sorted(angles)}; fit one at a time")
-    measured = {k: _line(np.concatenate(x), np.concatenate(v)) for k, (x, v) in pooled.items()}
-    tan = math.tan(math.radians(angles.pop()))
-    factor = (rheology["mu_m"] - tan) / (tan - rheology["mu_s"])
-    (i_s, i_l, i_rms, i_n), (s_s, s_l, s_rms, s_n) = measured["I"], measured["slip"]
-    return {
-        "rheology": {"mu_s": rheology["mu_s"], "mu_m": rheology["mu_m"], "I0": i_s * factor,
-                     "I0_large": i_l * factor, "slip_small": max(s_s, 0.0), "slip_large": max(s_l, 0.0)},
-        "measured": {"I_small": i_s, "I_large": i_l, "I_rms": i_rms, "I_points": i_n,
-                     "slip_small": s_s, "slip_large": s_l, "slip_rms": s_rms, "slip_points": s_n},
-    }
+        return bagnold_kinematics(self.grid, self.root_scale, inertial, d_mix(f, self.size_ratio),
+                                  self.rheology.slip(f[..., :1]))

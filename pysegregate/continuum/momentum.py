@@ -38,8 +38,8 @@ shear rate at the surface.
 
 Time stepping: the viscous term is stiff (rates up to mu P / (eps phi rho dy^2)), so it is
 always treated implicitly with the analytic tridiagonal Jacobian (the tangent d tau / d gammadot,
-never the secant viscosity): :func:`integrate` (momentum alone, fixed d_mix) uses SciPy's
-variable-order BDF; coupled to segregation (:mod:`.coupled`) the continuum solver's TR-BDF2.
+never the secant viscosity), coupled to segregation (:mod:`.coupled`) with the continuum solver's
+TR-BDF2.
 
 Linear relaxation (used to check the solver and to estimate the relaxation time in auto mode):
 around the steady state of a uniform d_mix, perturbations obey dv/dt = d/dy(nu dv/dy) with
@@ -50,7 +50,7 @@ decay rate
 
     lambda_1 = A (3 j / 4)^2 / H^(3/2),   j = first zero of J_{-1/3} (about 1.8663).
 
-See :func:`relaxation_rate`.
+See :func:`~.exact.relaxation_rate`; :meth:`LayerMomentum.relaxation_rate` is its discrete value.
 """
 
 from __future__ import annotations
@@ -63,10 +63,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.integrate import solve_ivp
 from scipy.linalg import eigvals_banded
-from scipy.optimize import brentq
-from scipy.special import jv
 
 from pysegregate.continuum.closures import RHO, JopRheology
 
@@ -76,13 +73,9 @@ __all__ = [
     "steady_inertial_number",
     "FaceFlow",
     "LayerMomentum",
-    "MomentumRun",
     "FlowRegimeWarning",
     "classify",
     "warn_if_not_flowing",
-    "integrate",
-    "relaxation_rate",
-    "bagnold_velocity",
 ]
 
 
@@ -365,7 +358,7 @@ class LayerMomentum:
 
         The smallest eigenvalue of -J (J = :meth:`jacobian` at :meth:`steady_velocity`, symmetric
         tridiagonal); it includes the slip length and a varying d_mix, and converges to
-        :func:`relaxation_rate` for no slip and uniform d_mix.
+        :func:`~.exact.relaxation_rate` for no slip and uniform d_mix.
         """
         jac = self.jacobian(self.steady_velocity(d_mix, f), d_mix, f)
         bands = np.vstack([np.append(0.0, jac.diagonal(1)), jac.diagonal()])
@@ -393,26 +386,6 @@ def warn_if_not_flowing(rheology: JopRheology, angle: float) -> str:
     return regime
 
 
-@dataclass(frozen=True)
-class MomentumRun:
-    """Result of :func:`integrate`.
-
-    Attributes
-    ----------
-    t : ndarray, shape (nt,)
-        Output times.
-    u : ndarray, shape (nt, cells)
-        Velocity at the cell centres.
-    outcome : str
-        What the layer is doing at the end: ``"flowing"`` (steady), ``"stopped"``,
-        ``"accelerating"`` or ``"decelerating"`` (see :func:`classify`).
-    """
-
-    t: np.ndarray
-    u: np.ndarray
-    outcome: str
-
-
 def classify(model: LayerMomentum, u: np.ndarray, d_mix=1.0, rtol: float = 0.01, f=None) -> str:
     """Say what a layer with velocity ``u`` (cell diameters ``d_mix``, compositions ``f``) is doing.
 
@@ -432,85 +405,3 @@ def classify(model: LayerMomentum, u: np.ndarray, d_mix=1.0, rtol: float = 0.01,
         if float(np.max(np.abs(u - steady))) <= rtol * float(np.max(np.abs(steady))):
             return "flowing"
     return "accelerating" if float(np.mean(model.acceleration(u, d_mix, f))) > 0 else "decelerating"
-
-
-def integrate(
-    model: LayerMomentum,
-    times,
-    u0=None,
-    d_mix=1.0,
-    rtol: float = 1e-6,
-    atol: float = 1e-8,
-    f=None,
-) -> MomentumRun:
-    """Integrate the momentum balance at fixed ``d_mix`` (and ``f``) from ``u0`` (default: rest).
-
-    Parameters
-    ----------
-    model : LayerMomentum
-    times : array_like
-        Increasing output times, starting at the initial time.
-    u0 : array_like, optional
-        Initial velocity at the cell centres; zeros (rest) by default.
-    d_mix : float or array_like
-        Mean diameter per cell (constant in time here).
-    rtol, atol : float
-        Tolerances of the BDF integrator.
-    f : array_like, optional
-        Large fraction per cell (constant in time), for a mixture rheology.
-
-    Returns
-    -------
-    MomentumRun
-
-    Warns
-    -----
-    FlowRegimeWarning
-        If the angle is outside the steady flowing range (the run still goes to ``times[-1]``).
-    """
-    warn_if_not_flowing(model.rheology, model.angle)
-    times = np.asarray(times, dtype=float)
-    u0 = np.zeros(model.cells) if u0 is None else np.asarray(u0, dtype=float)
-    # scipy's BDF computes nextafter(0, inf), a subnormal, for its minimum step at t = 0
-    with np.errstate(under="ignore"):
-        sol = solve_ivp(
-            lambda t, u: model.acceleration(u, d_mix, f),
-            (times[0], times[-1]),
-            u0,
-            method="BDF",
-            t_eval=times,
-            jac=lambda t, u: model.jacobian(u, d_mix, f),
-            rtol=rtol,
-            atol=atol,
-        )
-    if not sol.success:
-        raise RuntimeError(f"momentum integration failed at t = {sol.t[-1]:.6g}: {sol.message}")
-    u = sol.y.T
-    return MomentumRun(times, u, classify(model, u[-1], d_mix, f=f))
-
-
-@functools.cache
-def _first_zero_j_minus_third() -> float:
-    return brentq(lambda x: jv(-1.0 / 3.0, x), 1.0, 2.5, xtol=1e-14)
-
-
-def relaxation_rate(angle: float, height: float, phi: float, rheology: JopRheology, d_mix: float = 1.0
-) -> float:
-    """Slowest decay rate lambda_1 of linear perturbations of the steady no-slip flow, sqrt(g/d).
-
-    lambda_1 = A (3 j / 4)^2 H^(-3/2) with A = mu'(I) d_mix sqrt(phi cos(theta)) / phi and j the
-    first zero of J_{-1/3} (derivation in the module docstring). The velocity relaxation time is
-    1 / lambda_1.
-    """
-    inertial = steady_inertial_number(rheology, angle)
-    a = dmu_dI(rheology, inertial) * d_mix * math.sqrt(phi * math.cos(angle)) / phi
-    return a * (0.75 * _first_zero_j_minus_third()) ** 2 / height**1.5
-
-
-def bagnold_velocity(y, angle: float, height: float, phi: float, rheology: JopRheology, d: float = 1.0):
-    """Steady monodisperse no-slip profile (2/3)(I/d) sqrt(phi cos(theta)) [H^1.5 - (H - y)^1.5]."""
-    inertial = steady_inertial_number(rheology, angle)
-    y = np.asarray(y, dtype=float)
-    return (2.0 / 3.0) * inertial / d * math.sqrt(phi * math.cos(angle)) * (
-        height**1.5 - (height - y) ** 1.5
-    )

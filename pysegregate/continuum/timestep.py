@@ -14,9 +14,9 @@ through y and y_g for the second). A first update is accepted when its size squa
 quadratic convergence constant seen in the last two-update solve is below the Newton tolerance;
 otherwise the iteration goes on until the rate-based error estimate is. The Newton error is
 measured in the scale atol + min(rtol, NEWTON_RTOL) |y|: at looser rtol the stages are still
-solved as tightly as at the default rtol, because sloppier stage solutions were measured to make
-later Newton iterations fail, again and again (measured with an earlier version that scaled the
-Newton error by rtol: transient momentum, 100 cells, rtol 1e-2 took 318 steps and 358 Newton failures, against 148 and 16 at rtol 1e-4). Because the Jacobian of a
+solved as tightly as at the default rtol, because sloppier stage solutions make later Newton
+iterations fail, again and again (docs/numerics.md). Where the steps are far more accurate
+than asked, the tolerance follows the local error (:func:`newton_tolerance`). Because the Jacobian of a
 conservative operator has zero column sums, every Newton update conserves sum(y) exactly. If the
 second stage breaks the system's ``check`` it is first polished to ``POLISH_TOL`` (the Newton
 error alone can cross a bound that the exact stage solution keeps).
@@ -29,21 +29,30 @@ z = R at the three stage points (Shampine's filter M^{-1} keeps stiff components
 it). A step is accepted when max |e_i| / (atol + rtol max(|y_i|, |y_1,i|)) <= 1 **and** the
 system's ``check(y_1)`` holds (for the segregation model: 0 <= f <= 1); otherwise it is redone
 with a smaller h. Values at output times between steps come from the cubic Hermite interpolant of
-(y, z_0, y_1, z_1) (it conserves sum(y) because sum(z) = 0); should it fail ``check``, the step is
-shortened to end exactly on the output time.
+(y, z_0, y_1, z_1) (it conserves sum(y) because sum(z) = 0). Should it fail ``check``, or miss the
+first stage y_g at the stage's time t + gamma h by more than the error tolerance, the step is
+shortened to end exactly on the output time. Where a step resolves the solution, the interpolant
+and y_g both lie within the local error of it; where it does not (a stiff component over a step
+far longer than its decay time, as in the steps of a layer near its steady state), the
+interpolant overshoots by about h |z_0| while the trapezoidal stage reflects the component, and
+only the step's end is a value to trust.
 
 Steady-state stop: with ``steady_rate`` given, the run is declared steady once max |dy/dt| <
 steady_rate after an accepted step; it then continues to the next output time and ends there.
 
 Ending every run: the step size is capped where round-off would spoil the Newton iteration
 (``roundoff_step``: D h eps (|J| |y|)_i must stay below ROUNDOFF_SAFETY times the Newton
-tolerance). With ``settle_rate`` given, a run whose steps can no longer grow (capped, or a Newton
-failure since the last accepted step) while max |dy/dt| < settle_rate is steady for good: it ends
-there and the remaining outputs hold that state (``steady_time`` records when). Otherwise a run
-that would need more than ``max_steps`` accepted steps raises :class:`StepLimitError`. Without
-these, ``t_end = 1e20`` from a steady state took steps of 1e9-1e10 with a Newton failure every
-other step (the predictors extrapolate round-off-level rates over the whole step) and never
-ended. The numpy path logs its progress (time reached, steps) every LOG_INTERVAL seconds.
+tolerance). With ``settle_rate`` given, a run is steady for good once max |dy/dt| < settle_rate
+after an accepted step: the state is then polished into the discrete steady state, R(y) = 0 to
+round-off (:func:`steady_polish`), the run ends there and the remaining outputs hold that state
+(``steady_time`` records when). So a steady state is a fixed point whatever the tolerance and
+the machine: the integrator's own steps near it wander within the error tolerance (their
+Newton and local errors), by amounts that round-off decides. Should the polish fail, the run
+ends the same way (unpolished) only once its steps can no longer grow (capped, or a Newton
+failure since the last accepted step). Otherwise a run that would need more than ``max_steps``
+accepted steps raises :class:`StepLimitError`: so every run ends, also ``t_end = 1e20`` from a
+steady state, where the predictors extrapolate round-off-level rates over whole steps. The numpy
+path logs its progress (time reached, steps) every LOG_INTERVAL seconds.
 
 The step-control decisions and the stage formulas are small plain functions (below) that the
 compiled path (:mod:`~.fast`) compiles from this very source.
@@ -69,11 +78,16 @@ W_G = 1.0 / (GAMMA * (2.0 - GAMMA))
 W_0 = -((1.0 - GAMMA) ** 2) / (GAMMA * (2.0 - GAMMA))
 ERR = (-3.0 * GAMMA**2 + 4.0 * GAMMA - 2.0) / (6.0 * (2.0 - GAMMA))
 NEWTON_TOL = 0.03
+NEWTON_TRACK = 0.3  # below this local error, the Newton tolerance shrinks with it (newton_tolerance)
+NEWTON_FLOOR = 1e-3  # ... down to this fraction of NEWTON_TOL
 NEWTON_MAXITER = 8
 POLISH_TOL = 1e-9  # Newton tolerance for a stage solution that fails the system's check
 FIRST_SAFETY = 0.3  # a first Newton update is accepted if quadratic * size^2 < FIRST_SAFETY * tol
 NEWTON_RTOL = 1e-4  # the Newton error scale uses min(rtol, NEWTON_RTOL) (the default rtol)
 ROUNDOFF_SAFETY = 0.1  # round-off of D h R(y) may use this fraction of the Newton tolerance
+POLISH_STEP = 1e6  # the steady polish's pseudo time step, in units of the last step
+POLISH_MAXITER = 8
+POLISH_CONVERGED = 1e-8  # a polish update below this fraction of the Newton scale: R(y) = 0 to round-off
 LOG_INTERVAL = 10.0  # seconds of wall time between progress messages
 _GBTRF, _GBTRS = lapack.dgbtrf, lapack.dgbtrs
 
@@ -91,6 +105,10 @@ class StepLimitError(SolverError):
 # compiles (no None, no keyword arguments, no np.errstate; globals are frozen as constants; none
 # calls another, which numba would see uncompiled). The stage formulas are elementwise: this
 # module applies them to whole arrays, the compiled loop to one cell at a time (no temporaries).
+
+STATS = ("steps", "rejected_error", "rejected_check", "landed_on_output", "newton_failures",
+         "newton_iterations", "rhs_evaluations", "jacobian_evaluations")
+"""Solver statistics of a :class:`Trajectory`, in the order the compiled path keeps them."""
 
 CONTINUE, CONVERGED, DIVERGED = 0, 1, 2
 """Verdicts of :func:`newton_verdict`."""
@@ -121,6 +139,22 @@ def newton_verdict(size, previous, quadratic, tol):
     if size * rate / (1.0 - rate) < tol:
         return CONVERGED, quadratic
     return CONTINUE, quadratic
+
+
+def newton_tolerance(err, rtol):
+    """The Newton tolerance of a step after an accepted step of scaled local error ``err``.
+
+    The Newton error is measured in atol + min(rtol, NEWTON_RTOL) |y|, the local error in
+    atol + rtol |y|; the tolerance is NEWTON_TOL while the local error committed,
+    err rtol / min(rtol, NEWTON_RTOL) in the Newton scale, is at least NEWTON_TRACK (the usual
+    transient step), and shrinks in proportion below (to NEWTON_FLOOR NEWTON_TOL at least). The
+    stage errors then stay below the truncation error actually committed: where the steps are far
+    more accurate than asked (a layer nearing its steady state, the steps growing by their cap), a
+    fixed Newton tolerance is the largest error of every step, and it adds up along the slow modes
+    (docs/numerics.md, steady states).
+    """
+    committed = err * rtol / min(rtol, NEWTON_RTOL)
+    return NEWTON_TOL * min(1.0, max(NEWTON_FLOOR, committed / NEWTON_TRACK))
 
 
 def step_end(t, h, t_out, t_end):
@@ -217,6 +251,7 @@ def hermite(y0, z0, y1, z1, h, s):
     return h00 * y0 + h01 * y1 + h * (h10 * z0 + h11 * z1)
 
 
+
 def roundoff_cap(ratio):
     """The step cap ROUNDOFF_SAFETY NEWTON_TOL / (D eps ratio), inf if ratio = 0.
 
@@ -262,7 +297,8 @@ class Trajectory:
         Time at which the steady criterion (``steady_rate``) or the settled state
         (``settle_rate``) was reached (None if never or not asked).
     stats : dict
-        ``steps`` (accepted), ``rejected_error``, ``rejected_check``, ``newton_failures``,
+        ``steps`` (accepted), ``rejected_error``, ``rejected_check``, ``landed_on_output`` (steps
+        redone to end on an output time that the interpolant would miss, module notes), ``newton_failures``,
         ``newton_iterations``, ``rhs_evaluations``, ``jacobian_evaluations``.
     """
 
@@ -317,6 +353,33 @@ class _Newton:
         return None
 
 
+def steady_polish(system, y: np.ndarray, h: float, scale: np.ndarray, stats: dict) -> np.ndarray | None:
+    """The discrete steady state next to a nearly steady ``y``, or None if Newton does not find it.
+
+    Newton's method for R(x) = 0, each update from (I - H J(x)) delta = H R(x) with the pseudo
+    time step H = POLISH_STEP h (pseudo-transient continuation, Kelley & Keyes, SIAM J. Numer.
+    Anal. 35, 508, 1998): as H grows it is Newton's step on the states of the same mass, since the
+    columns of a conservative J sum to zero, so that sum(delta) = 0 while J alone is singular.
+    Converged when the scaled update falls below POLISH_CONVERGED; the result must pass
+    ``system.check``.
+    """
+    big = POLISH_STEP * h
+    newton = _Newton(system, stats)
+    x = y.copy()
+    for _ in range(POLISH_MAXITER):
+        jac = system.jacobian(x)
+        stats["jacobian_evaluations"] += 1
+        newton.factor(jac, big / D)
+        delta = newton.apply_inverse(big * system.rhs(x))
+        stats["rhs_evaluations"] += 1
+        x = x + delta
+        if not np.all(np.isfinite(x)):
+            return None
+        if scaled_max(delta, scale) < POLISH_CONVERGED:
+            return x if system.check(x) else None
+    return None
+
+
 def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None, *,
               settle_rate=None, max_steps=None) -> Trajectory:
     """Integrate dy/dt = system.rhs(y) from t = 0 and return y at ``output_times``.
@@ -339,8 +402,8 @@ def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None, *
     h0 : float, optional
         First trial step; by default 1e-2 |y| / |dy/dt| in the scaled norm.
     settle_rate : float, optional
-        End the run, holding the state for the remaining outputs, once max |dy/dt| < settle_rate
-        and the step size can no longer grow (see the module notes).
+        End the run once max |dy/dt| < settle_rate, holding the polished steady state for the
+        remaining outputs (see the module notes).
     max_steps : int, optional
         Raise :class:`StepLimitError` rather than take more accepted steps.
 
@@ -373,9 +436,7 @@ def check_inputs(y0, output_times, check) -> tuple[np.ndarray, np.ndarray]:
 def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rate,
                max_steps) -> Trajectory:
     out_t, y = check_inputs(y0, output_times, system.check)
-    stats = dict.fromkeys(
-        ("steps", "rejected_error", "rejected_check", "newton_failures", "newton_iterations",
-         "rhs_evaluations", "jacobian_evaluations"), 0)
+    stats = dict.fromkeys(STATS, 0)
     newton = _Newton(system, stats)
     states = []
     k = 0
@@ -393,7 +454,9 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
     jac = None
     previous = np.zeros_like(y)  # curvature of the last step (none yet: a linear predictor)
     failed = False  # a Newton failure since the last accepted step
+    retry_rate = math.inf  # the rate below which the steady polish is tried (again)
     clock = time.monotonic() + LOG_INTERVAL
+    tol = NEWTON_TOL
     while k < out_t.size:
         scale = newton_scale(y, rtol, atol)
         if jac is None:
@@ -401,8 +464,9 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
             stats["jacobian_evaluations"] += 1
             fresh = True
             h_cap = roundoff_step(jac, y, scale, newton.upper)
-        capped = h >= h_cap
-        t_new = step_end(t, min(h, h_cap), out_t[k], t_end)
+        cap = h_cap * (tol / NEWTON_TOL)  # round-off must stay below the tighter tolerance too
+        capped = h >= cap
+        t_new = step_end(t, min(h, cap), out_t[k], t_end)
         h = t_new - t
         if underflow(t, h, h_first):
             raise SolverError(f"time step underflow at t = {t:.6g} (h = {h:.3g})")
@@ -411,10 +475,10 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         dh = D * h
         y1 = None
         c, guess = first_stage(y, z0, previous, h)
-        yg = newton.solve(c, guess, dh, scale)
+        yg = newton.solve(c, guess, dh, scale, tol)
         if yg is not None:
             zg, rhs_1, guess = second_stage(y, z0, yg, h)
-            y1 = newton.solve(rhs_1, guess, dh, scale)
+            y1 = newton.solve(rhs_1, guess, dh, scale, tol)
             if y1 is not None and not system.check(y1):
                 # the Newton error alone may cross a bound the exact stage solution keeps
                 polished = newton.solve(rhs_1, y1, dh, scale, POLISH_TOL)
@@ -436,6 +500,12 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
             stats["rejected_check"] += 1
             h *= 0.5
             continue
+        # an output strictly inside the step is interpolated, if the interpolant meets y_g (module notes)
+        if out_t[k] < t_new and not scaled_max(hermite(y, z0, y1, z1, h, GAMMA) - yg,
+                                               error_scale(y, y1, rtol, atol)) <= 1.0:
+            stats["landed_on_output"] += 1
+            h = out_t[k] - t
+            continue
         # outputs inside (t, t + h]
         pending = []
         j = k
@@ -452,6 +522,7 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         t = t_new
         previous = step_curvature(y, y1, z1, h)
         y = y1
+        tol = newton_tolerance(err, rtol)
         stats["steps"] += 1
         if getattr(system, "reuse_stage_derivative", False):
             z0 = z1  # the BDF2 stage's derivative: R(y1) would amplify the stiff modes' Newton error
@@ -468,10 +539,14 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
             stop = np.searchsorted(out_t, t, side="left")
             if stop < out_t.size:
                 out_t = out_t[: stop + 1]
-        if settle_rate is not None and rate < settle_rate and (capped or failed) and k < out_t.size:
-            steady_time = t if steady_time is None else steady_time
-            states.extend(y.copy() for _ in range(out_t.size - k))
-            break
+        if settle_rate is not None and rate < min(settle_rate, retry_rate) and k < out_t.size:
+            steady = steady_polish(system, y, h, newton_scale(y, rtol, atol), stats)
+            retry_rate = 0.1 * rate  # after a failed polish, try again once the rate is ten times lower
+            if steady is not None or capped or failed:
+                y = y if steady is None else steady
+                steady_time = t if steady_time is None else steady_time
+                states.extend(y.copy() for _ in range(out_t.size - k))
+                break
         failed = False
         if max_steps is not None and stats["steps"] >= max_steps and k < out_t.size:
             raise StepLimitError(step_limit_message(max_steps, t, t_end))
