@@ -24,6 +24,7 @@ from pysegregate.scene import load_scene
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SCENES = ["continuum_paper.yaml", "dem_quick.yaml"]
+SPECIES_SCENES = ["continuum_ternary.yaml", "continuum_density.yaml"]
 
 
 def pysegregate(*args: str | Path) -> subprocess.CompletedProcess:
@@ -44,7 +45,7 @@ def test_validate_accepts_example_scene_and_prints_it_filled(name):
     done = pysegregate("validate", path, *_shows_filled_scene())
     assert done.returncode == 0, done.stderr
     printed = yaml.safe_load(done.stdout)
-    assert printed == load_scene(path)
+    assert printed == load_scene(path).to_dict()
     written = yaml.safe_load(path.read_text())
     assert printed["mixture"] == {**printed["mixture"], **written["mixture"]}
     assert printed["continuum"]["rtol"] == 1e-4            # a default the file does not set
@@ -61,8 +62,36 @@ def test_validate_refuses_broken_example_naming_the_key(name, tmp_path):
     assert "size_ratio" in done.stderr and done.stdout == ""
 
 
+@pytest.mark.parametrize("name", SPECIES_SCENES)
+def test_species_examples_validate_and_a_broken_fraction_is_named(name, tmp_path):
+    assert pysegregate("validate", EXAMPLES / name).returncode == 0
+    scene = yaml.safe_load((EXAMPLES / name).read_text())
+    scene["mixture"]["species"][0]["fraction"] += 1e-6
+    broken = tmp_path / name
+    broken.write_text(yaml.safe_dump(scene))
+    done = pysegregate("validate", broken)
+    assert done.returncode == 2 and "'mixture.species': the fractions sum to" in done.stderr
+
+
+@pytest.mark.parametrize("name, rises, sinks", [("continuum_ternary.yaml", "large", "small"),
+                                                ("continuum_density.yaml", "light", "heavy")])
+def test_species_examples_solve_to_bounded_conserved_fractions(name, rises, sinks, tmp_path):
+    out = tmp_path / "prediction.nc"
+    done = pysegregate("solve", EXAMPLES / name, "-o", out)
+    assert done.returncode == 0, done.stderr
+    with xr.open_dataset(out) as ds:
+        f, com = ds.f.load(), ds.y_com.load()
+    scene = load_scene(EXAMPLES / name)
+    assert f.min() >= -1e-12 and f.max() <= 1 + 1e-12
+    np.testing.assert_allclose(f.sum("species"), 1.0, atol=1e-13)
+    np.testing.assert_allclose(f.mean("y").values, np.tile(scene.mixture.fractions, (f.sizes["time"], 1)), atol=1e-12)
+    # the start puts `rises` below `sinks`: they swap
+    assert com.sel(species=rises)[0] < com.sel(species=sinks)[0]
+    assert com.sel(species=rises)[-1] > com.sel(species=sinks)[-1]
+
+
 def test_every_example_is_checked():
-    assert sorted(p.name for p in EXAMPLES.glob("*.yaml")) == sorted(SCENES + ["reduce.yaml", "study.yaml"])
+    assert sorted(p.name for p in EXAMPLES.glob("*.yaml")) == sorted(SCENES + SPECIES_SCENES + ["reduce.yaml", "study.yaml"])
     for path in EXAMPLES.glob("*.yaml"):
         assert path.read_text().startswith("#"), f"{path.name} lacks its comment header"
         assert "pysegregate " in path.read_text().split("\n\n")[0], f"{path.name}: header says how to run it"
@@ -80,7 +109,7 @@ def prediction(tmp_path_factory):
 
 def test_continuum_example_is_bounded_conserves_mass_and_segregates(prediction):
     scene = load_scene(EXAMPLES / "continuum_paper.yaml")
-    f_mean, height = scene["mixture"]["f_large"], scene["flow"]["height"]
+    f_mean, height = scene.mixture.f_large, scene.flow.height
     f = prediction.f_L.values
     assert f.min() >= -1e-12 and f.max() <= 1 + 1e-12
     np.testing.assert_allclose(f.mean(axis=1), f_mean, atol=1e-12)
@@ -95,7 +124,7 @@ def test_continuum_example_is_bounded_conserves_mass_and_segregates(prediction):
 
 def test_continuum_example_reaches_the_exact_steady_state(prediction):
     scene = load_scene(EXAMPLES / "continuum_paper.yaml")
-    r, f_mean, height = scene["mixture"]["size_ratio"], scene["mixture"]["f_large"], scene["flow"]["height"]
+    r, f_mean, height = scene.mixture.size_ratio, scene.mixture.f_large, scene.flow.height
     eta = prediction.y.values / height
     exact, (y_com_l, y_com_s) = particle_force_steady(eta, lambda_group(scene), r, f_mean)
     final = prediction.f_L.isel(time=-1).values
@@ -112,7 +141,7 @@ def test_reduce_settings_example_drives_reduce(prediction, tmp_path):
     done = pysegregate("reduce", run, "--settings", EXAMPLES / "reduce.yaml", "-o", out)
     assert done.returncode == 0, done.stderr
     settings = yaml.safe_load((EXAMPLES / "reduce.yaml").read_text())
-    height = load_scene(EXAMPLES / "continuum_paper.yaml")["flow"]["height"]
+    height = load_scene(EXAMPLES / "continuum_paper.yaml").flow.height
     with xr.open_dataset(out) as fields:
         edges = np.arange(settings["y_min"], height + settings["y_margin"] + 1e-9, settings["bin_width"])
         np.testing.assert_allclose(fields.y, 0.5 * (edges[1:] + edges[:-1]))

@@ -13,6 +13,14 @@ with z = y / H and Pe = q H / D:
   :func:`cole_hopf_cell_averages`: its exact cell averages, ln(Psi) differences over Pe dz;
 * :func:`shock_centre_of_mass`: the zero-diffusion centres of mass from a mixed start.
 
+Constant drift velocities of N species (:mod:`.species_closures`), flux f_i (w_i - sum_j f_j w_j)
+- D df_i/dy: :func:`species_steady_state`, the zero-flux profiles f_i = A_i e^{w_i y / D} /
+sum_j A_j e^{w_j y / D}, the A_i fixed by each species' inventory.
+
+Momentum balance with the Jop et al. mu(I) (:mod:`.momentum`): :func:`bagnold_velocity`, the
+steady no-slip profile of a monodisperse layer, and :func:`relaxation_rate`, the slowest decay
+rate of small perturbations of it (derivation in the :mod:`.momentum` docstring).
+
 Particle-force model with the quasi-steady flow (docs/physics.md): :func:`particle_force_steady` integrates
 the zero-flux condition f v_seg = D df/dy, in which the shear rate cancels:
 
@@ -31,6 +39,7 @@ from scipy.optimize import brentq
 from scipy.special import expit, roots_legendre
 
 from pysegregate.continuum.closures import particle_force_alpha0
+from pysegregate.continuum.momentum import dmu_dI, steady_inertial_number
 
 __all__ = [
     "steady_logistic",
@@ -38,7 +47,10 @@ __all__ = [
     "cole_hopf_cell_averages",
     "shock_centre_of_mass",
     "particle_force_steady",
+    "bagnold_velocity",
+    "relaxation_rate",
     "lambda_group",
+    "species_steady_state",
 ]
 
 
@@ -169,13 +181,11 @@ def shock_centre_of_mass(tau, f_mean: float):
     return 0.5 + (1.0 - f_mean) * g, 0.5 - f_mean * g
 
 
-def lambda_group(scene: dict) -> float:
+def lambda_group(scene) -> float:
     """Lambda = alpha0 r^2 / (6 c phi b tan(theta)) of a particle_force / shear_rate scene."""
-    r = scene["mixture"]["size_ratio"]
-    seg, flow = scene["segregation"], scene["flow"]
-    theta = np.radians(flow["angle_deg"])
-    alpha0 = particle_force_alpha0(scene)
-    return alpha0 * r**2 / (6.0 * seg["c"] * flow["phi"] * scene["diffusion"]["b"] * np.tan(theta))
+    r, flow = scene.mixture.size_ratio, scene.flow
+    alpha0 = particle_force_alpha0(scene.segregation, scene.mixture)
+    return alpha0 * r**2 / (6.0 * scene.segregation.c * flow.phi * scene.diffusion.b * np.tan(flow.angle))
 
 
 def _g_of_logit(s, r: float, k: float):
@@ -255,3 +265,97 @@ def particle_force_steady(eta, lam: float, r: float, f_mean: float, k: float | N
     com = (float(q_w @ (q_eta * fq)) / f_mean, float(q_w @ (q_eta * (1.0 - fq))) / (1.0 - f_mean))
     eta = np.asarray(eta, dtype=float)
     return _invert(-lam * np.log1p(-eta) + c, r, k), com
+
+
+@functools.cache
+def _first_zero_j_minus_third() -> float:
+    from scipy.special import jv
+
+    return brentq(lambda x: jv(-1.0 / 3.0, x), 1.0, 2.5, xtol=1e-14)
+
+
+def relaxation_rate(angle: float, height: float, phi: float, rheology, d_mix: float = 1.0) -> float:
+    """Slowest decay rate lambda_1 of linear perturbations of the steady no-slip flow, sqrt(g/d).
+
+    lambda_1 = A (3 j / 4)^2 H^(-3/2) with A = mu'(I) d_mix sqrt(phi cos(theta)) / phi and j the
+    first zero of J_{-1/3} (derivation in the :mod:`.momentum` docstring). The velocity
+    relaxation time is 1 / lambda_1.
+    """
+    inertial = steady_inertial_number(rheology, angle)
+    a = dmu_dI(rheology, inertial) * d_mix * np.sqrt(phi * np.cos(angle)) / phi
+    return a * (0.75 * _first_zero_j_minus_third()) ** 2 / height**1.5
+
+
+def bagnold_velocity(y, angle: float, height: float, phi: float, rheology, d: float = 1.0):
+    """Steady monodisperse no-slip profile (2/3)(I/d) sqrt(phi cos(theta)) [H^1.5 - (H - y)^1.5]."""
+    inertial = steady_inertial_number(rheology, angle)
+    y = np.asarray(y, dtype=float)
+    return (2.0 / 3.0) * inertial / d * np.sqrt(phi * np.cos(angle)) * (height**1.5 - (height - y) ** 1.5)
+
+
+def _species_profiles(y, log_a, w, diffusivity):
+    """(f, ln sum_j A_j e^{w_j y / D}) at heights y: f_i(y) = softmax_i(ln A_i + w_i y / D), (len(y), N)."""
+    exponent = log_a + np.outer(y, w) / diffusivity
+    top = exponent.max(axis=1, keepdims=True)
+    weights = np.exp(exponent - top)
+    total = weights.sum(axis=1, keepdims=True)
+    return weights / total, (top + np.log(total))[:, 0]
+
+
+@_underflow_to_zero
+def species_steady_state(edges, velocities, diffusivity: float, fractions, nodes: int = 16) -> np.ndarray:
+    """Cell averages of the steady fractions of N species with constant drift velocities.
+
+    Zero flux, f_i (w_i - sum_j f_j w_j) = D df_i/dy for every i, gives d ln(f_i / f_j)/dy =
+    (w_i - w_j) / D, so f_i = A_i e^{w_i y / D} / sum_j A_j e^{w_j y / D}. The ln A_i (the last
+    fixed at 0) solve int_0^H f_i dy = fraction_i H: they minimise the convex function
+    mean_y ln sum_j A_j e^{w_j y / D} - sum_i fraction_i ln A_i, by Newton's method with backtracking
+    (the Hessian int f_i (delta_ij - f_j) dy is the profiles' covariance).
+
+    Parameters
+    ----------
+    edges : ndarray
+        Cell edges from 0 to H.
+    velocities, fractions : sequence of float
+        w_i and the mean fraction of every species (summing to 1).
+    diffusivity : float
+    nodes : int
+        Gauss-Legendre nodes per cell.
+
+    Returns
+    -------
+    ndarray, shape (cells, N)
+    """
+    edges = np.asarray(edges, dtype=float)
+    w, target = np.asarray(velocities, dtype=float), np.asarray(fractions, dtype=float)
+    x, weights = _gauss_legendre(nodes)
+    half = 0.5 * np.diff(edges)
+    y = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * x  # (cells, nodes)
+    quad = (half[:, None] * weights).ravel() / (edges[-1] - edges[0])  # mean over the layer
+    y_all = y.ravel()
+
+    def dual(log_a):  # convex in ln A; its gradient is the mean of f minus the target
+        f, log_total = _species_profiles(y_all, log_a, w, diffusivity)
+        return quad @ log_total - log_a @ target, f
+
+    log_a = np.log(target)
+    value, f = dual(log_a)
+    for _ in range(200):
+        mean = quad @ f
+        residual = (mean - target)[:-1]
+        if np.max(np.abs(residual)) < 1e-14:  # (the quadrature's round-off is ~1e-16)
+            break
+        covariance = np.diag(mean) - (f * quad[:, None]).T @ f
+        step = np.append(np.linalg.solve(covariance[:-1, :-1], residual), 0.0)
+        scale = 1.0
+        while True:  # far from the optimum, backtrack until the dual decreases (then Newton converges)
+            trial, f_trial = dual(log_a - scale * step)
+            if trial <= value or np.max(np.abs(residual)) < 1e-6 or scale < 1e-12:
+                break
+            scale *= 0.5
+        log_a, value, f = log_a - scale * step, trial, f_trial
+    else:
+        raise RuntimeError("species_steady_state: the inventories did not converge")
+    f = _species_profiles(y_all, log_a, w, diffusivity)[0].reshape(*y.shape, w.size)
+    return np.einsum("cnk,n->ck", f, weights) / 2.0
+

@@ -4,7 +4,10 @@
 * ``snb``: small near base, f = 0 on y < (1 - f_large) H, 1 above;
 * ``mixed``: f = f_large everywhere;
 * a list of values: f at equally spaced heights from the base (first) to the surface (last),
-  linear in between; its mean (trapezoidal rule) must equal f_large (a scene check).
+  linear in between; its mean (trapezoidal rule) must equal f_large (a scene check);
+
+and for a mixture of N species (:func:`initial_fractions`), mixed or stratified in any order, each
+layer as thick as its species' share of the solids.
 
 Cell averages are exact integrals of these functions, so the mean of the discrete profile is the
 mean of the continuous one.
@@ -16,7 +19,7 @@ import numpy as np
 
 from pysegregate.continuum.grid import Grid
 
-__all__ = ["initial_profile", "profile_mean"]
+__all__ = ["initial_profile", "initial_fractions", "profile_mean"]
 
 
 def _step_average(edges: np.ndarray, jump: float, below: float) -> np.ndarray:
@@ -67,3 +70,26 @@ def initial_profile(grid: Grid, initial, f_large: float) -> np.ndarray:
     values = np.asarray(initial, dtype=float)
     nodes = np.linspace(0.0, grid.height, values.size)
     return _linear_average(edges, nodes, values)
+
+
+def initial_fractions(grid: Grid, mixture) -> np.ndarray:
+    """Cell averages of every species' volume fraction, shape (cells, species).
+
+    ``mixture.initial`` is ``"mixed"`` (the mean fractions everywhere) or the species names from
+    the base up (each species fills a layer of height fraction H, stacked in that order).
+    """
+    fractions = np.asarray(mixture.fractions, dtype=float)
+    if mixture.layers is None:
+        if mixture.initial != "mixed":
+            raise ValueError(f"initial_fractions: a profile start is for the binary solver ({mixture.initial!r})")
+        return np.tile(fractions, (grid.cells, 1))
+    edges = np.arange(grid.cells + 1) * grid.dy
+    edges[-1] = grid.height
+    out = np.zeros((grid.cells, fractions.size))
+    bottom = 0.0
+    for name in mixture.layers:
+        k = mixture.index(name)
+        top = bottom + fractions[k] * grid.height
+        out[:, k] = (np.clip(top, edges[:-1], edges[1:]) - np.clip(bottom, edges[:-1], edges[1:])) / np.diff(edges)
+        bottom = top
+    return out
