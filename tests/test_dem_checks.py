@@ -5,7 +5,8 @@ import pytest
 
 from pysegregate.cli import main
 from pysegregate.dem import LammpsError, apply_preset, run_dem
-from pysegregate.dem.bed import BASE_SPACING, LARGE, SMALL, build_bed, rough_base, species_counts
+from pysegregate.dem.bed import BASE_SPACING, build_bed, rough_base, species_counts
+from pysegregate.scene import Mixture
 from pysegregate.dem.contact import contact_time
 from pysegregate.dem.driver import execute, read_commands, working_directory
 from pysegregate.dem.engine import open_lammps
@@ -77,8 +78,8 @@ def test_lammps_error_carries_message_and_log(tmp_path):
 
 def test_preset_sits_under_the_scene_values():
     scene = load_scene(apply_preset({"mixture": GOOD["mixture"], "dem": {"box": {"y": 10.0}, "seed": 3}}, "quick"))
-    assert scene["dem"]["box"] == {"x": 8.0, "y": 10.0}
-    assert scene["dem"]["seed"] == 3 and scene["dem"]["contact"]["kn"] == 2.0e4
+    assert scene.dem.box.to_dict() == {"x": 8.0, "y": 10.0}
+    assert scene.dem.seed == 3 and scene.dem.contact.kn == 2.0e4
     with pytest.raises(SceneError, match="unknown DEM preset"):
         apply_preset(GOOD, "huge")
 
@@ -119,11 +120,11 @@ def test_random_base_is_saturated_and_not_a_lattice(rng):
 
 @pytest.mark.parametrize("initial", ["lnb", "snb", "mixed"])
 def test_loose_fill_has_the_counts_and_arrangement(initial):
-    bed = build_bed(8.0, 8.0, 10.0, 0.58, 2.0, 0.5, initial, 1.0, seed=5)
-    n_small, n_large = species_counts(64.0, 10.0, 0.58, 2.0, 0.5)
-    assert bed.counts()["1"] == n_small and bed.counts()["2"] == n_large
+    bed = build_bed(8.0, 8.0, 10.0, 0.58, Mixture.binary(2.0, 0.5, initial), 1.0, seed=5)
+    n_small, n_large = species_counts(64.0, 10.0, 0.58, [1.0, 2.0], [0.5, 0.5])
+    assert bed.counts() == {"1": n_small, "2": n_large, "3": int(np.sum(bed.types == 3))}
     z = bed.positions[:, 2]
-    z_small, z_large = z[bed.types == SMALL], z[bed.types == LARGE]
+    z_small, z_large = z[bed.types == 1], z[bed.types == 2]
     if initial == "lnb":
         assert z_large.max() < z_small.min()
     elif initial == "snb":
@@ -132,6 +133,35 @@ def test_loose_fill_has_the_counts_and_arrangement(initial):
         assert abs(np.median(z_large) - np.median(z_small)) < 0.1 * (z.max() - z.min())
     flowing = bed.types != 3
     assert z[flowing].min() - 0.5 * bed.diameters[flowing][np.argmin(z[flowing])] > bed.base_top
+
+
+TERNARY = Mixture.from_dict({"species": [
+    {"name": "a", "diameter": 1.0, "density": 1.0, "fraction": 0.3},
+    {"name": "b", "diameter": 1.6, "density": 3.0, "fraction": 0.3},
+    {"name": "c", "diameter": 1.3, "density": 0.5, "fraction": 0.4}], "initial": "mixed"})
+
+
+@pytest.mark.parametrize("layers", [["b", "c", "a"], ["a", "b", "c"], ["c", "a", "b"]])
+def test_stratified_fill_of_three_species_in_any_order(layers):
+    mixture = Mixture.from_dict({**TERNARY.to_dict(), "initial": layers})
+    bed = build_bed(8.0, 8.0, 10.0, 0.58, mixture, 1.0, seed=3)
+    counts = species_counts(64.0, 10.0, 0.58, mixture.diameters, mixture.fractions)
+    assert [bed.counts()[str(k)] for k in (1, 2, 3)] == counts
+    z = bed.positions[:, 2]
+    for lower, upper in zip(layers, layers[1:]):
+        below, above = (z[bed.types == mixture.index(name) + 1] for name in (lower, upper))
+        assert below.max() < above.min()
+    # each type has its species' diameter and density; the base is type 4
+    for k, species in enumerate(mixture.species, start=1):
+        assert np.all(bed.diameters[bed.types == k] == species.diameter)
+        assert np.all(bed.densities[bed.types == k] == species.density)
+    assert np.all(bed.types[bed.types > 3] == 4)
+
+
+def test_species_counts_give_the_volume_fractions():
+    counts = species_counts(400.0, 30.0, 0.58, TERNARY.diameters, TERNARY.fractions)
+    volumes = np.array(counts) * np.array(TERNARY.diameters) ** 3
+    np.testing.assert_allclose(volumes / volumes.sum(), TERNARY.fractions, atol=2e-3)
 
 
 @pytest.mark.parametrize("halt_step", [300, 350])

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from pysegregate.dem.checks import MIN_STEPS_PER_CONTACT
-from pysegregate.dem.contact import TYPE_PAIRS, contact_time, pair_commands, damping_rate, hooke_restitution, pair_masses
+from pysegregate.dem.bed import base_type
+from pysegregate.dem.contact import contact_time, damping_rate, hooke_restitution, pair_commands, pair_masses, type_pairs
 from pysegregate.dem.datafile import DENSITY
 from pysegregate.dem.driver import working_directory
 from pysegregate.dem.engine import open_lammps
@@ -15,19 +16,31 @@ from pysegregate.dem.runner import apply_preset
 from pysegregate.scene import load_scene
 
 MIXTURE = {"size_ratio": 2.0, "f_large": 0.5}
+#: Three species differing in size and density (every pair has another effective mass).
+TERNARY = {"species": [{"name": "small", "diameter": 1.0, "density": 1.0, "fraction": 0.3},
+                       {"name": "heavy", "diameter": 1.5, "density": 2.5, "fraction": 0.3},
+                       {"name": "large", "diameter": 2.0, "density": 0.8, "fraction": 0.4}]}
 #: Models that give every pair the same restitution.
 EQUAL_RESTITUTION = ["granular", "hooke_pairwise"]
+PAIRS = list(type_pairs(load_scene({"mixture": MIXTURE}).mixture))
+TERNARY_PAIRS = list(type_pairs(load_scene({"mixture": TERNARY}).mixture))
 
 
-def diameter(scene, atom_type):
-    return {1: 1.0, 2: scene["mixture"]["size_ratio"], 3: scene["dem"]["base_diameter"]}[atom_type]
+def grain(scene, atom_type):
+    """(diameter, relative density) of a grain of ``atom_type``."""
+    species = scene.mixture.species
+    if atom_type > len(species):
+        return scene.dem.base_diameter, 1.0
+    return species[atom_type - 1].diameter, species[atom_type - 1].density
 
 
 def _two_grains(tmp_path, scene, type_a, type_b, x_b, z_b=0.0):
     """A LAMMPS instance holding grain 1 (``type_a``) at the origin and grain 2 at (x_b, 0, z_b)."""
     (tmp_path / "in.model").write_text(render("model.in", model_values(scene)))
-    d_a, d_b = diameter(scene, type_a), diameter(scene, type_b)
-    pair_style = pair_commands(scene["dem"]["contact"], scene["mixture"]["size_ratio"])[0]
+    (d_a, rho_a), (d_b, rho_b) = grain(scene, type_a), grain(scene, type_b)
+    pair_style = pair_commands(scene.dem.contact, scene.mixture)[0]
+    base = base_type(len(scene.mixture.species))
+    flowing = " ".join(str(t) for t in range(1, base))
     with working_directory(tmp_path):
         lmp = open_lammps(None)
         lmp.commands_string(f"""
@@ -36,13 +49,13 @@ def _two_grains(tmp_path, scene, type_a, type_b, x_b, z_b=0.0):
             boundary p p p
             newton off
             region box block -10 10 -10 10 -10 10
-            create_box 3 box
+            create_box {base} box
             create_atoms {type_a} single 0 0 0
             create_atoms {type_b} single {x_b} 0 {z_b}
-            set atom 1 diameter {d_a} density {DENSITY}
-            set atom 2 diameter {d_b} density {DENSITY}
-            group flowing type 1 2
-            group base type 3
+            set atom 1 diameter {d_a} density {DENSITY * rho_a}
+            set atom 2 diameter {d_b} density {DENSITY * rho_b}
+            group flowing type {flowing}
+            group base type {base}
             group a id 1
             group b id 2
             {pair_style}
@@ -67,17 +80,17 @@ def collide(tmp_path, scene, pair, angle_deg=0.0, speed=1.0):
     (dict, dict)
         Velocity and angular velocity of grain 1 and grain 2, keyed by atom id.
     """
-    type_a, type_b = TYPE_PAIRS[pair]
-    d_a, d_b = diameter(scene, type_a), diameter(scene, type_b)
+    type_a, type_b = type_pairs(scene.mixture)[pair]
+    (d_a, rho_a), (d_b, rho_b) = grain(scene, type_a), grain(scene, type_b)
     gap, reach, angle = 0.01, (d_a + d_b) / 2, math.radians(angle_deg)
     lmp = _two_grains(tmp_path, scene, type_a, type_b, reach * math.cos(angle) + gap, reach * math.sin(angle))
     try:
-        m_a, m_b = d_a**3, d_b**3
-        share_a = 1.0 if type_b == 3 else m_b / (m_a + m_b)
+        m_a, m_b = rho_a * d_a**3, rho_b * d_b**3
+        share_a = 1.0 if type_b == base_type(len(scene.mixture.species)) else m_b / (m_a + m_b)
         lmp.command(f"velocity a set {speed * share_a} 0 0")
         lmp.command(f"velocity b set {-speed * (1 - share_a)} 0 0")
-        dt = scene["dem"]["dt"]
-        t_c = contact_time(scene["dem"]["contact"]["kn"], pair_masses(scene["mixture"]["size_ratio"])[pair], 0.88)
+        dt = scene.dem.dt
+        t_c = contact_time(scene.dem.contact.kn, pair_masses(scene.mixture)[pair], 0.88)
         lmp.command(f"run {math.ceil((gap / speed + 3 * t_c) / dt)}")
         return _per_atom(lmp, "v"), _per_atom(lmp, "omega")
     finally:
@@ -111,19 +124,26 @@ TOLERANCE = {"paper-default": 0.005, "quick-preset": 0.005, "dt-limit": 0.01}
 
 @pytest.mark.parametrize("model", EQUAL_RESTITUTION)
 @pytest.mark.parametrize("name", SCENES)
-@pytest.mark.parametrize("pair", TYPE_PAIRS)
+@pytest.mark.parametrize("pair", PAIRS)
 def test_restitution_is_088_for_every_pair(tmp_path, name, pair, model):
     scene = scene_with(name, model)
     assert restitution(tmp_path, scene, pair) == pytest.approx(0.88, abs=TOLERANCE[name])
 
 
-@pytest.mark.parametrize("pair", TYPE_PAIRS)
+@pytest.mark.parametrize("model", EQUAL_RESTITUTION)
+@pytest.mark.parametrize("pair", TERNARY_PAIRS)
+def test_restitution_is_088_for_every_pair_of_three_species_of_other_densities(tmp_path, pair, model):
+    scene = load_scene({"mixture": TERNARY, "dem": {"contact": {"model": model}}})
+    assert restitution(tmp_path, scene, pair) == pytest.approx(0.88, abs=0.005)
+
+
+@pytest.mark.parametrize("pair", PAIRS)
 def test_hooke_history_restitution_drifts_as_documented(tmp_path, pair):
     raw = apply_preset({"mixture": MIXTURE, "dem": {"contact": {"model": "hooke_history"}}}, "quick")
     scene = load_scene(raw)
-    kn = scene["dem"]["contact"]["kn"]
+    kn = scene.dem.contact.kn
     gamma = damping_rate(kn, 0.5, 0.88)
-    expected = hooke_restitution(kn, gamma, pair_masses(2.0)[pair])
+    expected = hooke_restitution(kn, gamma, pair_masses(scene.mixture)[pair])
     assert restitution(tmp_path, scene, pair) == pytest.approx(expected, abs=0.01)
     if pair == "large-large":
         assert expected < 0.75  # the documented error of the legacy model at r = 2
@@ -137,7 +157,7 @@ OBLIQUE_TOLERANCE = {"paper-default": (1e-3, 2e-3), "quick-preset": (5e-3, 1e-2)
 
 @pytest.mark.parametrize("name", OBLIQUE_TOLERANCE)
 @pytest.mark.parametrize("angle", [15.0, 40.0, 70.0])
-@pytest.mark.parametrize("pair", TYPE_PAIRS)
+@pytest.mark.parametrize("pair", PAIRS)
 def test_oblique_collision_is_the_same_with_both_models(tmp_path, pair, angle, name):
     # friction acts in every oblique collision: sticking then sliding at 15 and 40 degrees, sliding
     # most of the contact at 70

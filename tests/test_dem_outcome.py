@@ -9,7 +9,7 @@ import pytest
 from pysegregate.dem.driver import execute, working_directory
 from pysegregate.dem.engine import open_lammps
 from pysegregate.dem.outcome import FlowMonitor, classify, read_history, summary, truncate_history
-from pysegregate.scene import load_scene
+from pysegregate.scene import Outcome, load_scene
 
 T = np.arange(1.0, 101.0)  # progress reports every 1 sqrt(d/g) up to t = 100
 
@@ -46,7 +46,7 @@ def test_too_short_or_too_sparse_history_is_undetermined():
 
 
 def test_summary_gives_quarter_means_and_the_end():
-    settings = load_scene({"mixture": {"size_ratio": 1.5, "f_large": 0.5}}, stages=("dem",))["dem"]["outcome"]
+    settings = load_scene({"mixture": {"size_ratio": 1.5, "f_large": 0.5}}, stages=("dem",)).dem.outcome
     u = 0.01 * T
     record = summary({"step": list(range(100)), "time": list(T), "u_x": list(u), "ke_per": list(u**2)}, settings, 200.0)
     assert record["state"] == "accelerating" and record["samples"] == 100
@@ -69,7 +69,7 @@ def test_monitor_ends_a_stopped_run_and_the_history_survives_a_resume(tmp_path):
     # (0.125 + 0) / 2 = 0.0625 at t = 400 (samples 350, 400), (0.125 + 0 + 0) / 3 = 0.042 < 0.05 at
     # t = 450 (samples 350, 400, 450)
     _ramp_script(tmp_path / "in.flow", "(step<400)*(1-step/400)")
-    settings = {"stopped_velocity": 0.05, "growth": 0.1, "startup_time": 100.0, "end_when_stopped": True}
+    settings = Outcome(stopped_velocity=0.05, growth=0.1, startup_time=100.0, end_when_stopped=True)
     with working_directory(tmp_path):
         lmp = open_lammps(None)
         try:
@@ -92,7 +92,7 @@ def test_monitor_ends_a_stopped_run_and_the_history_survives_a_resume(tmp_path):
 
 def test_without_end_when_stopped_the_run_goes_to_its_end(tmp_path):
     _ramp_script(tmp_path / "in.flow", "0")
-    settings = {"stopped_velocity": 0.05, "growth": 0.1, "startup_time": 100.0, "end_when_stopped": False}
+    settings = Outcome(stopped_velocity=0.05, growth=0.1, startup_time=100.0, end_when_stopped=False)
     with working_directory(tmp_path):
         lmp = open_lammps(None)
         try:

@@ -1,6 +1,7 @@
 """Real LAMMPS chute runs on tiny boxes: settling, flow, the lmp executable, interrupt and resume."""
 
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -114,7 +115,7 @@ def test_flow_outcome_is_the_recorded_velocity_history(flow_run):
 
 def test_settled_lnb_bed_holds_the_requested_grains(flow_run):
     outdir, meta = flow_run
-    n_small, n_large = species_counts(36.0, 6.0, 0.58, 1.5, 0.5)
+    n_small, n_large = species_counts(36.0, 6.0, 0.58, [1.0, 1.5], [0.5, 0.5])
     assert meta["counts"]["1"] == n_small and meta["counts"]["2"] == n_large
     assert meta["settle"]["ke_per_grain"] < TINY["dem"]["settle"]["ke_threshold"]
     # settled height close to the target (particle numbers assume phi = 0.58)
@@ -195,18 +196,21 @@ def test_rendered_input_runs_identically_under_lmp(model_runs, model, tmp_path):
 
 @pytest.mark.parametrize("model", MODELS)
 def test_interrupted_run_resumes_on_the_same_trajectory(model_runs, model, tmp_path):
+    # on one MPI rank: on several, read_restart gives the ranks their atoms in another order than
+    # the uninterrupted run holds them, and the round-off of the reordered force sums grows
+    # (docs/dem.md, checkpoints; tests/test_slurm.py measures it on two ranks)
     outdir, meta = model_runs(model)
     scene_file = tmp_path / "scene.json"
     scene_file.write_text(json.dumps(with_model(TINY, model)))
     run_dir = tmp_path / "run"
     cmd = [sys.executable, "-m", "pysegregate.cli", "dem", str(scene_file), "-o", str(run_dir)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     checkpoint = run_dir / "checkpoints" / "restart.4000"
     deadline = time.monotonic() + 120
     while not checkpoint.is_file() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
     time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
+    os.killpg(proc.pid, signal.SIGKILL)  # (with the MPI ranks)
     proc.wait()
     assert not (run_dir / "metadata.json").exists(), "the run finished before it could be interrupted"
     resumed = run_dem(scene_file, run_dir)
@@ -239,7 +243,7 @@ def test_complete_run_is_not_repeated(flow_run):
 def test_two_mpi_ranks_run_the_same_scene(tmp_path):
     meta = run_dem(tiny(dem__run_time=1.0, dem__dump_interval=1.0, dem__ranks=2), tmp_path)
     assert meta["timings"]["sessions"][0]["ranks"] == 2
-    n_small, n_large = species_counts(36.0, 6.0, 0.58, 1.5, 0.5)
+    n_small, n_large = species_counts(36.0, 6.0, 0.58, [1.0, 1.5], [0.5, 0.5])
     assert meta["counts"]["1"] == n_small and meta["counts"]["2"] == n_large
     n, last = read_dump(tmp_path / meta["dump_files"][-1])
     assert n == n_small + n_large and last["vx"].mean() > 0
@@ -262,7 +266,8 @@ def test_unsettled_bed_is_an_error_naming_the_key(tmp_path):
 
 def test_validated_scene_is_what_the_run_records(flow_run):
     _, meta = flow_run
-    assert meta["scene"] == load_scene(TINY)
+    assert meta["scene"] == load_scene(TINY).to_dict()
+    assert load_scene(meta["scene"]) == load_scene(TINY)
 
 
 def test_raising_run_time_continues_the_same_trajectory(flow_run, tmp_path):
@@ -281,10 +286,10 @@ def test_raising_run_time_continues_the_same_trajectory(flow_run, tmp_path):
 
 
 def test_replace_clears_the_run_of_another_scene(tmp_path):
-    write_yaml(load_scene(tiny(dem__seed=8)), tmp_path / "scene.yaml")
+    write_yaml(load_scene(tiny(dem__seed=8)).to_dict(), tmp_path / "scene.yaml")
     (tmp_path / "checkpoints").mkdir()
     (tmp_path / "checkpoints" / "restart.4000").write_text("of the other scene")
     meta = run_dem(tiny(dem__run_time=0.01, dem__dump_interval=0.01), tmp_path, replace=True)
     assert [s["script"] for s in meta["timings"]["sessions"]] == ["in.chute"]
     assert not (tmp_path / "checkpoints" / "restart.4000").exists()
-    assert load_scene(tmp_path / "scene.yaml")["dem"]["seed"] == 7
+    assert load_scene(tmp_path / "scene.yaml").dem.seed == 7

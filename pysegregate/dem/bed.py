@@ -1,15 +1,18 @@
 """The particles of a chute run: the rough random base and the loose initial fill.
 
 Geometry only (no LAMMPS, no files). Lengths are in small diameters d; the box is periodic in x
-(flow) and y (span) and z is normal to the base. Atom types: 1 small, 2 large, 3 base.
+(flow) and y (span) and z is normal to the base. Atom types: species k of the mixture (in the
+order of ``mixture.species``) is type k + 1, the base is type N + 1 (:func:`base_type`); for a
+binary mixture 1 small, 2 large, 3 base.
 
 * Base: random sequential addition (RSA) of base grains with centres in the plane z = 0, kept
   at least :func:`base_exclusion` apart and completed on a fine grid of candidate points visited in
   random order, so no gap is left through which a grain could sink or squeeze. A random base, not
   a lattice: a lattice can crystallise the flow into sliding layers.
 * Fill: RSA of the flowing grains at a loose solids fraction in horizontal slabs above the base:
-  for ``lnb`` the large grains fill the lower slab and the small grains the upper one, ``snb`` the
-  reverse, ``mixed`` both species in one slab. The bed is then settled by LAMMPS under gravity.
+  a stratified start fills one slab per species, from the base up in the order of
+  ``mixture.layers`` (``lnb``: large, then small), a ``mixed`` start puts every species in one
+  slab (the larger grains placed first). The bed is then settled by LAMMPS under gravity.
 """
 
 from __future__ import annotations
@@ -19,9 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Bed", "base_exclusion", "species_counts", "rough_base", "loose_fill", "build_bed", "SMALL", "LARGE", "BASE"]
+__all__ = ["Bed", "base_exclusion", "base_type", "species_counts", "rough_base", "loose_fill", "build_bed"]
 
-SMALL, LARGE, BASE = 1, 2, 3
+
+def base_type(n_species: int) -> int:
+    """The LAMMPS atom type of the base grains, after the N species' types 1 .. N."""
+    return n_species + 1
+
+
 #: Solids fraction of the loose fill before settling (low enough that random insertion rarely fails).
 LOOSE_PHI = 0.15
 #: Closest approach of base centres, as a fraction of min(d_base, (1 + d_base) / 2): the saturated
@@ -40,13 +48,16 @@ _MAX_TRIES = 2000
 
 @dataclass(frozen=True)
 class Bed:
-    """Positions, types and diameters of all grains, and the box.
+    """Positions, types, diameters and densities of all grains, and the box.
 
     Attributes
     ----------
     positions : ndarray, shape (n, 3)
     types : ndarray of int, shape (n,)
+        Species k is type k + 1, the base type N + 1.
     diameters : ndarray, shape (n,)
+    densities : ndarray, shape (n,)
+        Material density relative to the first species' (the base grains: 1).
     box : tuple of 6 floats
         ``(xlo, xhi, ylo, yhi, zlo, zhi)``.
     base_top : float
@@ -56,16 +67,22 @@ class Bed:
     positions: np.ndarray
     types: np.ndarray
     diameters: np.ndarray
+    densities: np.ndarray
     box: tuple
     base_top: float
 
+    @property
+    def n_types(self) -> int:
+        """Number of atom types (the species and the base)."""
+        return int(self.types.max())
+
     def counts(self) -> dict[str, int]:
         """Number of grains per atom type, keyed by the type as a string."""
-        return {str(t): int(np.sum(self.types == t)) for t in (SMALL, LARGE, BASE)}
+        return {str(t): int(np.sum(self.types == t)) for t in range(1, self.n_types + 1)}
 
 
-def species_counts(area: float, height: float, phi: float, size_ratio: float, f_large: float) -> tuple[int, int]:
-    """Numbers of small and large grains filling ``area x height`` at solids fraction ``phi``.
+def species_counts(area: float, height: float, phi: float, diameters, fractions) -> list[int]:
+    """Numbers of grains of each species filling ``area x height`` at solids fraction ``phi``.
 
     Parameters
     ----------
@@ -73,18 +90,16 @@ def species_counts(area: float, height: float, phi: float, size_ratio: float, f_
         Base area in d^2 and layer height in d.
     phi : float
         Solids volume fraction of the settled layer.
-    size_ratio, f_large : float
-        Diameter ratio r and volume fraction of the large species among the solids.
+    diameters, fractions : sequence of float
+        Diameter and volume fraction among the solids of every species.
 
     Returns
     -------
-    (int, int)
-        ``(n_small, n_large)``, rounded to the nearest integer.
+    list of int
+        Per species, rounded to the nearest integer.
     """
     solid = phi * area * height
-    n_large = round(f_large * solid / (math.pi / 6 * size_ratio**3))
-    n_small = round((1 - f_large) * solid / (math.pi / 6))
-    return int(n_small), int(n_large)
+    return [int(round(f * solid / (math.pi / 6 * d**3))) for d, f in zip(diameters, fractions)]
 
 
 def _periodic_gap(points: np.ndarray, p: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -175,10 +190,9 @@ def _rsa_slab(
 
 
 def loose_fill(
-    n_small: int,
-    n_large: int,
-    size_ratio: float,
-    initial: str,
+    counts,
+    diameters,
+    slabs,
     lx: float,
     ly: float,
     z0: float,
@@ -188,9 +202,10 @@ def loose_fill(
 
     Parameters
     ----------
-    n_small, n_large : int
-    size_ratio : float
-    initial : {"lnb", "snb", "mixed"}
+    counts, diameters : sequence
+        Number and diameter of the grains of every species (species k gets type k + 1).
+    slabs : sequence of sequences of int
+        Species indices of each slab from the base up, each slab filled in the order given.
     lx, ly : float
     z0 : float
         Lowest allowed grain surface (top of the base plus clearance).
@@ -198,42 +213,46 @@ def loose_fill(
 
     Returns
     -------
-    positions : ndarray, shape (n_small + n_large, 3)
+    positions : ndarray, shape (sum(counts), 3)
     types : ndarray of int
     """
     lengths = np.array([lx, ly])
-    groups = {"lnb": [[LARGE], [SMALL]], "snb": [[SMALL], [LARGE]], "mixed": [[LARGE, SMALL]]}[initial]
-    number = {SMALL: n_small, LARGE: n_large}
-    diameter = {SMALL: 1.0, LARGE: size_ratio}
-    total = n_small + n_large
-    centres, diameters = np.empty((total, 3)), np.empty(total)
+    total = int(sum(counts))
+    centres, placed = np.empty((total, 3)), np.empty(total)
     types: list[int] = []
-    layers = _Layers(size_ratio + CLEARANCE)
+    layers = _Layers(max(diameters) + CLEARANCE)
     n = 0
     bottom = z0
-    for slab in groups:
-        volume = sum(number[t] * math.pi / 6 * diameter[t] ** 3 for t in slab)
-        top = bottom + volume / (LOOSE_PHI * lx * ly) + max(diameter[t] for t in slab)
-        for t in slab:
-            r = 0.5 * diameter[t]
-            n = _rsa_slab(diameter[t], number[t], lengths, (bottom + r, top - r), centres, diameters, n, layers, rng)
-            types += [t] * number[t]
+    for slab in slabs:
+        volume = sum(counts[k] * math.pi / 6 * diameters[k] ** 3 for k in slab)
+        top = bottom + volume / (LOOSE_PHI * lx * ly) + max(diameters[k] for k in slab)
+        for k in slab:
+            r = 0.5 * diameters[k]
+            n = _rsa_slab(diameters[k], counts[k], lengths, (bottom + r, top - r), centres, placed, n, layers, rng)
+            types += [k + 1] * counts[k]
         bottom = top + CLEARANCE
     return centres, np.asarray(types, dtype=int)
 
 
-def build_bed(
-    lx: float,
-    ly: float,
-    height: float,
-    phi: float,
-    size_ratio: float,
-    f_large: float,
-    initial: str,
-    base_diameter: float,
-    seed: int,
-) -> Bed:
-    """Rough base plus loose fill for a layer of ``height`` at solids fraction ``phi``.
+def fill_slabs(mixture) -> list[list[int]]:
+    """The slabs of :func:`loose_fill` for a mixture's start: one per layer, or one slab of every
+    species from the largest down (stable in the species order)."""
+    if mixture.layers is not None:
+        return [[mixture.index(name)] for name in mixture.layers]
+    order = sorted(range(len(mixture.species)), key=lambda k: -mixture.species[k].diameter)
+    return [order]
+
+
+def build_bed(lx: float, ly: float, height: float, phi: float, mixture, base_diameter: float, seed: int) -> Bed:
+    """Rough base plus loose fill of the species of ``mixture`` for a layer of ``height`` at ``phi``.
+
+    Parameters
+    ----------
+    lx, ly, height, phi : float
+    mixture : Mixture
+        The species (diameters, densities, fractions) and the start (``mixed`` or layers).
+    base_diameter : float
+    seed : int
 
     Returns
     -------
@@ -243,11 +262,14 @@ def build_bed(
     rng = np.random.default_rng(seed)
     base = rough_base(lx, ly, base_diameter, rng)
     base_top = 0.5 * base_diameter
-    n_small, n_large = species_counts(lx * ly, height, phi, size_ratio, f_large)
-    fill, fill_types = loose_fill(n_small, n_large, size_ratio, initial, lx, ly, base_top + CLEARANCE, rng)
+    diameters = list(mixture.diameters)
+    counts = species_counts(lx * ly, height, phi, diameters, mixture.fractions)
+    fill, fill_types = loose_fill(counts, diameters, fill_slabs(mixture), lx, ly, base_top + CLEARANCE, rng)
     positions = np.concatenate([fill, base])
-    types = np.concatenate([fill_types, np.full(len(base), BASE)])
-    diameters = np.where(types == LARGE, size_ratio, np.where(types == BASE, base_diameter, 1.0))
-    ztop = float(positions[:, 2].max() + size_ratio)
+    base_kind = base_type(len(diameters))
+    types = np.concatenate([fill_types, np.full(len(base), base_kind)])
+    per_type = np.array([*diameters, base_diameter])
+    density = np.array([*mixture.densities, 1.0])
+    ztop = float(positions[:, 2].max() + max(diameters))
     box = (0.0, lx, 0.0, ly, -base_diameter, ztop)
-    return Bed(positions, types, diameters, box, base_top)
+    return Bed(positions, types, per_type[types - 1], density[types - 1], box, base_top)

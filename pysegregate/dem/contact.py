@@ -15,19 +15,23 @@ Three models render these contacts (``dem.contact.model``):
 * ``granular``: ``pair_style granular`` with ``damping coeff_restitution`` applies the relation
   per contact, so e is the same for every pair.
 * ``hooke_pairwise``: ``pair_style hybrid`` of one ``gran/hooke/history`` per type pair, each with
-  the gamma_n of its own m_eff: the same e for every pair, at about half the cost of ``granular``.
-* ``hooke_history`` (legacy): one ``gran/hooke/history`` with the small-small gamma_n for all
-  pairs, so its restitution drifts with the pair masses (:func:`hooke_restitution`).
+  the gamma_n of its own m_eff: the same e for every pair. N species have N (N + 1) / 2 pairs
+  among themselves and N with the base.
+* ``hooke_history`` (legacy): one ``gran/hooke/history`` with the gamma_n of the lightest pair for
+  all pairs, so its restitution drifts with the pair masses (:func:`hooke_restitution`).
+
+The pairs are named after the species (``small-large``, ``small-base``); grain masses are
+m_i = rho_i d_i^3 in units of a grain of the first species' density with diameter 1.
 """
 
 from __future__ import annotations
 
 import math
 
-from pysegregate.dem.bed import BASE, LARGE, SMALL
+from pysegregate.dem.bed import base_type
 
 __all__ = [
-    "TYPE_PAIRS",
+    "type_pairs",
     "damping_rate",
     "contact_time",
     "hooke_restitution",
@@ -37,14 +41,14 @@ __all__ = [
     "pair_style_after_restart",
 ]
 
-#: LAMMPS atom types of every contact pair (base-base contacts are never computed: the base is frozen).
-TYPE_PAIRS = {
-    "small-small": (SMALL, SMALL),
-    "small-large": (SMALL, LARGE),
-    "large-large": (LARGE, LARGE),
-    "small-base": (SMALL, BASE),
-    "large-base": (LARGE, BASE),
-}
+def type_pairs(mixture) -> dict[str, tuple[int, int]]:
+    """LAMMPS atom types of every contact pair, by name: the species pairs (i <= j, in the species
+    order), then each species with the base (base-base contacts are never computed: the base is
+    frozen)."""
+    names, base = mixture.names, base_type(len(mixture.names))
+    pairs = {f"{names[i]}-{names[j]}": (i + 1, j + 1) for i in range(len(names)) for j in range(i, len(names))}
+    pairs.update({f"{name}-base": (i + 1, base) for i, name in enumerate(names)})
+    return pairs
 
 
 def damping_rate(kn: float, m_eff: float, restitution: float) -> float:
@@ -65,27 +69,29 @@ def hooke_restitution(kn: float, gamma_n: float, m_eff: float) -> float:
     return math.exp(-gamma_n * math.pi / (2 * omega))
 
 
-def pair_masses(size_ratio: float) -> dict[str, float]:
-    """Effective masses of the pairs of :data:`TYPE_PAIRS` (m_small = 1, the base frozen)."""
-    m_large = size_ratio**3
-    return {
-        "small-small": 0.5,
-        "small-large": m_large / (1 + m_large),
-        "large-large": m_large / 2,
-        "small-base": 1.0,
-        "large-base": m_large,
-    }
+def pair_masses(mixture) -> dict[str, float]:
+    """Effective masses of the pairs of :func:`type_pairs` (the base frozen: the grain's own mass)."""
+    mass = [s.density * s.diameter**3 for s in mixture.species]
+    out = {}
+    for pair, (i, j) in type_pairs(mixture).items():
+        a = mass[i - 1]
+        if j > len(mass):
+            out[pair] = a
+        else:
+            b = mass[j - 1]
+            out[pair] = a / 2 if i == j else a * b / (a + b)
+    return out
 
 
-def pair_damping(contact: dict, size_ratio: float) -> dict[str, dict[str, float]]:
+def pair_damping(contact, mixture) -> dict[str, dict[str, float]]:
     """Effective mass, damping rate gamma_n and restitution of every pair under ``contact``.
 
     ``granular`` and ``hooke_pairwise`` give every pair the damping of its own m_eff;
-    ``hooke_history`` gives every pair the small-small damping rate.
+    ``hooke_history`` gives every pair the damping rate of the lightest pair.
     """
-    kn, e = contact["kn"], contact["restitution"]
-    masses = pair_masses(size_ratio)
-    shared = damping_rate(kn, masses["small-small"], e) if contact["model"] == "hooke_history" else None
+    kn, e = contact.kn, contact.restitution
+    masses = pair_masses(mixture)
+    shared = damping_rate(kn, min(masses.values()), e) if contact.model == "hooke_history" else None
     out = {}
     for pair, m_eff in masses.items():
         gamma_n = damping_rate(kn, m_eff, e) if shared is None else shared
@@ -93,54 +99,56 @@ def pair_damping(contact: dict, size_ratio: float) -> dict[str, dict[str, float]
     return out
 
 
-def _hooke_args(contact: dict, gamma_n: float) -> str:
+def _hooke_args(contact, gamma_n: float) -> str:
     """Arguments of one ``gran/hooke/history`` style: kn kt gamma_n gamma_t friction dampflag."""
-    kn, x_gamma_t = contact["kn"], contact["tangential_damping"]
+    kn, x_gamma_t = contact.kn, contact.tangential_damping
     dampflag = int(x_gamma_t > 0)
     gamma_t = x_gamma_t * gamma_n if dampflag else 0.0
-    kt = contact["kt_ratio"] * kn
-    return f"{kn:.10g} {kt:.10g} {gamma_n:.10g} {gamma_t:.10g} {contact['friction']:.10g} {dampflag}"
+    kt = contact.kt_ratio * kn
+    return f"{kn:.10g} {kt:.10g} {gamma_n:.10g} {gamma_t:.10g} {contact.friction:.10g} {dampflag}"
 
 
-def pair_commands(contact: dict, size_ratio: float) -> tuple[str, str]:
+def pair_commands(contact, mixture) -> tuple[str, str]:
     """The ``pair_style`` and ``pair_coeff`` commands of a scene's ``dem.contact`` section.
 
     Parameters
     ----------
-    contact : dict
-        ``model`` (``granular``, ``hooke_pairwise`` or ``hooke_history``), ``kn``, ``kt_ratio``,
-        ``restitution``, ``friction``, ``tangential_damping``.
-    size_ratio : float
-        Large over small diameter (sets the pair masses).
+    contact : Contact
+        The ``dem.contact`` section: ``model`` (``granular``, ``hooke_pairwise`` or
+        ``hooke_history``), ``kn``, ``kt_ratio``, ``restitution``, ``friction``, ``tangential_damping``.
+    mixture : Mixture
+        The species (their masses set the pair damping).
 
     Returns
     -------
     (str, str)
         The ``pair_style`` command and the ``pair_coeff`` command(s), one per line.
     """
-    kn, e, mu = contact["kn"], contact["restitution"], contact["friction"]
-    if contact["model"] == "granular":
-        kt = contact["kt_ratio"] * kn
+    kn, e, mu = contact.kn, contact.restitution, contact.friction
+    if contact.model == "granular":
+        kt = contact.kt_ratio * kn
         return (
             "pair_style      granular",
             f"pair_coeff      * * hooke {kn:.10g} {e:.10g} tangential linear_history {kt:.10g} "
-            f"{contact['tangential_damping']:.10g} {mu:.10g} damping coeff_restitution",
+            f"{contact.tangential_damping:.10g} {mu:.10g} damping coeff_restitution",
         )
-    damping = pair_damping(contact, size_ratio)
-    if contact["model"] == "hooke_history":
-        return f"pair_style      gran/hooke/history {_hooke_args(contact, damping['small-small']['gamma_n'])}", "pair_coeff      * *"
+    damping = pair_damping(contact, mixture)
+    if contact.model == "hooke_history":
+        gamma_n = next(iter(damping.values()))["gamma_n"]
+        return f"pair_style      gran/hooke/history {_hooke_args(contact, gamma_n)}", "pair_coeff      * *"
     styles = [f"gran/hooke/history {_hooke_args(contact, d['gamma_n'])}" for d in damping.values()]
     coeffs = [
         f"pair_coeff      {i} {j} gran/hooke/history {k}  # {pair}"
-        for k, (pair, (i, j)) in enumerate(TYPE_PAIRS.items(), start=1)
+        for k, (pair, (i, j)) in enumerate(type_pairs(mixture).items(), start=1)
     ]
+    base = base_type(len(mixture.names))
     return (
         "pair_style      hybrid &\n" + " &\n".join(f"                {s}" for s in styles),
-        "\n".join([*coeffs, f"pair_coeff      {BASE} {BASE} none  # base-base: both frozen"]),
+        "\n".join([*coeffs, f"pair_coeff      {base} {base} none  # base-base: both frozen"]),
     )
 
 
-def pair_style_after_restart(contact: dict, size_ratio: float) -> str:
+def pair_style_after_restart(contact, mixture) -> str:
     """The ``pair_style`` line of an input that continues from a restart file.
 
     A restart file keeps the pair style, and the granular styles keep their contact history in
@@ -150,6 +158,6 @@ def pair_style_after_restart(contact: dict, size_ratio: float) -> str:
     would change the trajectory. So ``hooke_pairwise`` keeps the hybrid of the restart file (only
     its ``pair_coeff`` commands must be given again), the other models re-issue their style.
     """
-    if contact["model"] == "hooke_pairwise":
+    if contact.model == "hooke_pairwise":
         return "# pair_style hybrid kept from the restart file: re-issuing it would discard the contact history"
-    return pair_commands(contact, size_ratio)[0]
+    return pair_commands(contact, mixture)[0]

@@ -7,27 +7,29 @@ from pathlib import Path
 
 import numpy as np
 
-from pysegregate.dem.bed import BASE, Bed
+from pysegregate.dem.bed import Bed
 from pysegregate.io import atomic_path
 
 __all__ = ["DENSITY", "write_data"]
 
-#: Grain density in m / d^3 that gives the small grains (diameter 1) unit mass.
+#: Material density in m / d^3 of the first species (relative density 1): a grain of it of
+#: diameter 1 has unit mass.
 DENSITY = 6 / math.pi
 
 
 def write_data(bed: Bed, path: str | Path) -> Path:
     """Write ``bed`` to ``path`` (atomically); atom ids follow the order of ``bed``.
 
-    Columns of the ``Atoms # sphere`` section: id, type, diameter, density, x, y, z.
+    Columns of the ``Atoms # sphere`` section: id, type, diameter, density, x, y, z; the density
+    is :data:`DENSITY` times the grain's relative density.
     """
     xlo, xhi, ylo, yhi, zlo, zhi = bed.box
     n = len(bed.types)
     head = [
-        "pysegregate chute bed (types: 1 small, 2 large, 3 base)",
+        f"pysegregate chute bed (types 1 .. {bed.n_types - 1}: the species; {bed.n_types}: base)",
         "",
         f"{n} atoms",
-        f"{BASE} atom types",
+        f"{bed.n_types} atom types",
         "",
         f"{xlo:.10g} {xhi:.10g} xlo xhi",
         f"{ylo:.10g} {yhi:.10g} ylo yhi",
@@ -36,7 +38,7 @@ def write_data(bed: Bed, path: str | Path) -> Path:
         "Atoms # sphere",
         "",
     ]
-    rows = np.column_stack([np.arange(1, n + 1), bed.types, bed.diameters, np.full(n, DENSITY), bed.positions])
+    rows = np.column_stack([np.arange(1, n + 1), bed.types, bed.diameters, DENSITY * bed.densities, bed.positions])
     with atomic_path(path) as tmp:
         with open(tmp, "w") as out:
             out.write("\n".join(head) + "\n")

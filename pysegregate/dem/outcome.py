@@ -80,9 +80,9 @@ def classify(time, u, stopped_velocity: float = 0.05, growth: float = 0.1, start
     return "accelerating" if late > (1.0 + growth) * before else "flowing"
 
 
-def _criteria(settings: dict) -> dict:
+def _criteria(settings) -> dict:
     """The thresholds of ``dem.outcome`` as keyword arguments of :func:`classify`."""
-    return {name: settings[name] for name in ("stopped_velocity", "growth", "startup_time")}
+    return {name: getattr(settings, name) for name in ("stopped_velocity", "growth", "startup_time")}
 
 
 def read_history(outdir: str | Path) -> dict[str, list]:
@@ -102,7 +102,7 @@ def truncate_history(outdir: str | Path, step: int | None) -> None:
     write_json({name: values[:keep] for name, values in history.items()}, path)
 
 
-def summary(history: dict[str, list], settings: dict, run_time: float) -> dict:
+def summary(history: dict[str, list], settings, run_time: float) -> dict:
     """The ``flow_outcome`` record of ``metadata.json``.
 
     Keys: ``state``; ``criteria`` (the ``dem.outcome`` thresholds); ``end_time`` (time of the
@@ -112,7 +112,7 @@ def summary(history: dict[str, list], settings: dict, run_time: float) -> dict:
     """
     time, u = np.asarray(history["time"], dtype=float), np.asarray(history["u_x"], dtype=float)
     state = classify(time, u, **_criteria(settings))
-    record = {"state": state, "criteria": dict(settings), "samples": int(time.size), "history_file": HISTORY}
+    record = {"state": state, "criteria": settings.to_dict(), "samples": int(time.size), "history_file": HISTORY}
     if time.size:
         edges = np.linspace(0.0, time[-1], 5)
         quarters = []
@@ -133,14 +133,14 @@ class FlowMonitor:
         Run folder (``flow_history.json`` is read, extended and rewritten there).
     dt : float
         Time step in sqrt(d/g).
-    settings : dict
+    settings : Outcome
         The scene's ``dem.outcome``.
     write : bool
         Write the history and log (only rank 0 should; every rank must sample, the LAMMPS
         variables are collective under MPI).
     """
 
-    def __init__(self, outdir: str | Path, dt: float, settings: dict, write: bool = True):
+    def __init__(self, outdir: str | Path, dt: float, settings, write: bool = True):
         self.path, self.dt, self.settings, self.write = Path(outdir) / HISTORY, dt, settings, write
         self.history = read_history(outdir)
         self.state = classify(self.history["time"], self.history["u_x"], **_criteria(settings))
@@ -159,4 +159,4 @@ class FlowMonitor:
                 log.warning("flow: the layer is %s at t = %.6g sqrt(d/g) (bulk u_x = %.3g sqrt(g d); criteria in "
                             "pysegregate.dem.outcome, thresholds dem.outcome)", state, sample[1], sample[2])
         self.state = state
-        return state == "stopped" and self.settings["end_when_stopped"]
+        return state == "stopped" and self.settings.end_when_stopped

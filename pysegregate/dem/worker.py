@@ -13,7 +13,8 @@ import sys
 from pathlib import Path
 
 from pysegregate.dem.engine import LammpsError, world_rank
-from pysegregate.dem.runner import ERROR, run_session
+from pysegregate.dem.launch import run_session
+from pysegregate.dem.rundir import ERROR
 from pysegregate.io import write_json
 
 
