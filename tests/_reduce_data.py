@@ -21,12 +21,14 @@ SCENE = {"mixture": {"size_ratio": RATIO, "f_large": 0.5}}
 STRESS = [f"c_stress[{k}]" for k in range(1, 7)]
 
 
-def layer(height, kinds, spacing=1.5):
-    """One square-lattice layer centred at ``height``; ``kinds`` (1 small, 2 large) per site or scalar."""
+def layer(height, kinds, spacing=1.5, diameters=None):
+    """One square-lattice layer centred at ``height``; ``kinds`` (atom types, 1 small, 2 large) per
+    site or scalar; ``diameters`` maps the types to diameters (default 1 and RATIO)."""
     side = np.arange(0.5 * spacing, BOX, spacing)
     x, y = (a.ravel() for a in np.meshgrid(side, side))
     kinds = np.broadcast_to(np.asarray(kinds), x.shape).astype(int)
-    return {"type": kinds, "radius": np.where(kinds == 2, 0.5 * RATIO, 0.5), "x": x, "y": y,
+    diameters = diameters or {1: 1.0, 2: RATIO}
+    return {"type": kinds, "radius": 0.5 * np.vectorize(diameters.get)(kinds).astype(float), "x": x, "y": y,
             "z": np.full(x.size, BASE_TOP + height)}
 
 
@@ -62,7 +64,7 @@ def write_run(folder, frames, steps=None, dt=0.01, tilt_step=0, files=1, layer_h
     types = frames[0]["type"]
     metadata = {"scene": SCENE, "dump_files": names, "dump_columns": list(frames[0]), "base_top": BASE_TOP,
                 "tilt_step": tilt_step, "dt": dt, "diameters": {"1": 1.0, "2": RATIO},
-                "counts": {"1": int(np.sum(types == 1)), "2": int(np.sum(types == 2))},
+                "counts": {str(t): int(np.sum(types == t)) for t in np.unique(types)},
                 "layer_height": layer_height, "lammps_version": "synthetic", **meta}
     (folder / "metadata.json").write_text(json.dumps(metadata))
     return folder

@@ -13,6 +13,7 @@ from pysegregate.analysis.calibration import dem_inertial_number, hydrostatic_in
 from pysegregate.cli import main
 from pysegregate.continuum.solve import solve
 from pysegregate.io import write_netcdf, write_yaml
+from pysegregate.scene import load_scene
 
 TRUE = {"alpha0": 0.2, "b": 0.05}
 NOISE_F, NOISE_COM = 0.03, 0.05  # per bin and frame; per frame (d): DEM-like for ~30 bins of d
@@ -53,7 +54,7 @@ def test_one_scene_is_recovered_with_the_rheology_from_the_dem():
     inertial = 0.069 * (tan - 0.342) / (0.557 - tan) * 1.3  # the DEM flows 30 % faster than the scene says
     ds = dem_like(seed=1, inertial=inertial, I0=0.069 * 1.3)
     fit = calibrate([ds], start(cells=100), target="f_L")
-    assert fit.closures["rheology"]["I0"] == pytest.approx(0.069 * 1.3, rel=1e-12)
+    assert fit.sections["rheology"].I0 == pytest.approx(0.069 * 1.3, rel=1e-12)
     assert "inertial_number (DEM stresses)" in fit.info["rheology_source"]
     for name, se, value in zip(fit.names, fit.standard_errors, fit.values):
         assert abs(value - TRUE[name.split(".")[1]]) < 3 * se
@@ -136,7 +137,7 @@ def test_empirical_closures_recover_their_constant(model, key, truth, t_end, rng
     assert fit.names == [f"segregation.{key}", "diffusion.b"]
     for value, se, true in zip(fit.values, fit.standard_errors, (truth, TRUE["b"])):
         assert abs(value - true) < 3 * se and se / value < 0.05
-    assert fit.closures["segregation"]["model"] == model
+    assert fit.sections["segregation"].model == model
     flat = fields(ds.time.values, BINS, 0.5 + NOISE_F * rng.standard_normal(ds.f_L.shape),
                   15 + NOISE_COM * rng.standard_normal(ds.time.size), 15 + NOISE_COM * rng.standard_normal(ds.time.size))
     with pytest.raises(IdentifiabilityError, match=f"segregation.{key} cannot be determined"):
@@ -155,7 +156,7 @@ def test_a_layer_that_never_changes_bounds_no_parameter(rng):
 def test_a_parameter_the_model_ignores_is_named():
     """The real solver with b disconnected (always the true value): a zero Jacobian column."""
     def solver_ignoring_b(scene):
-        return solve({**scene, "diffusion": {"model": "shear_rate", "b": TRUE["b"]}})
+        return solve({**scene.to_dict(), "diffusion": {"model": "shear_rate", "b": TRUE["b"]}})
 
     ds = dem_like(seed=9, n_times=30)
     with pytest.raises(IdentifiabilityError, match="diffusion.b does not change the model"):
@@ -164,8 +165,13 @@ def test_a_parameter_the_model_ignores_is_named():
 
 def test_steady_data_alone_determine_only_the_combination():
     ds = dem_like(seed=2, n_times=40, t_end=200000.0)
-    with pytest.raises(IdentifiabilityError, match=r"not determined.*strongly correlated.*combination"):
+    # the steady data fix alpha0 / b alone: by how much the Jacobian is singular (a huge standard
+    # error with a correlation of 1, or an exactly singular Jacobian) is round-off; either way the
+    # error names both parameters and their combination
+    with pytest.raises(IdentifiabilityError, match=r"combination of segregation.alpha0, diffusion.b|"
+                                                   r"not determined.*strongly correlated.*combination") as err:
         calibrate([ds], start(), window=Window(t_min=100000.0))
+    assert "segregation.alpha0" in str(err.value) and "diffusion.b" in str(err.value)
 
 
 def test_fitting_one_parameter_with_the_other_fixed():
@@ -173,7 +179,7 @@ def test_fitting_one_parameter_with_the_other_fixed():
     fit = calibrate([ds], start(diffusion={"b": TRUE["b"]}), free=["segregation.alpha0"], target="y_com")
     assert fit.names == ["segregation.alpha0"]
     assert abs(fit.values[0] - TRUE["alpha0"]) < 3 * fit.standard_errors[0]
-    assert fit.closures["diffusion"]["b"] == TRUE["b"]
+    assert fit.sections["diffusion"].b == TRUE["b"]
     with pytest.raises(ValueError, match=r"closures use \['segregation.alpha0', 'diffusion.b'\]"):
         calibrate([ds], start(), free=["segregation.c"])
 
@@ -218,14 +224,14 @@ def test_per_size_ratio_output_merges_into_a_scene_and_reproduces_the_data(tmp_p
     assert [g["size_ratio"] for g in out["groups"]] == [1.25, 1.5]
     write_yaml(out, tmp_path / "fit.yaml")
     back = yaml.safe_load((tmp_path / "fit.yaml").read_text())
-    scene = apply_fit({"mixture": {"size_ratio": 1.25, "f_large": 0.5, "initial": "lnb"}}, back)
-    assert scene["segregation"]["alpha0"] == back["groups"][0]["parameters"]["segregation"]["alpha0"]
-    assert scene["segregation"]["c"] == 3.0 and scene["diffusion"]["model"] == "shear_rate"
-    prediction = solve({**scene, "continuum": {"cells": 100, "t_end": 20000.0, "n_out": 30}})
+    scene = apply_fit(load_scene({"mixture": {"size_ratio": 1.25, "f_large": 0.5, "initial": "lnb"}}), back)
+    assert scene.segregation.alpha0 == back["groups"][0]["parameters"]["segregation"]["alpha0"]
+    assert scene.segregation.c == 3.0 and scene.diffusion.model == "shear_rate"
+    prediction = solve({**scene.to_dict(), "continuum": {"cells": 100, "t_end": 20000.0, "n_out": 30}})
     rms = np.sqrt(np.mean((prediction["y_com_L"].values - data[0]["y_com_L"].values) ** 2))
     assert rms < 1.5 * NOISE_COM
     with pytest.raises(ValueError, match="no parameters for size_ratio = 2"):
-        apply_fit({"mixture": {"size_ratio": 2, "f_large": 0.5}}, back)
+        apply_fit(load_scene({"mixture": {"size_ratio": 2, "f_large": 0.5}}), back)
 
 
 def test_cli_calibrate_writes_a_scene_includable_yaml(tmp_path):

@@ -7,6 +7,7 @@ import pytest
 from matplotlib.colors import to_rgba
 
 from _analysis_data import fields
+from pysegregate.analysis.fields import dataset_scene
 from pysegregate.analysis import com_figure, kinematics_figure, profile_figure, save_figure, summary_figure
 from pysegregate.analysis.plots import LINESTYLES
 from pysegregate.cli import main
@@ -137,9 +138,12 @@ def test_kinematics_figure_shows_mean_velocity_and_profiles_of_dem_and_model(tmp
     assert model_u.get_label() == "quasi-steady"
     labels = [ax.get_xlabel() for ax in profile_panels]
     assert labels[0].startswith("$u_x") and labels[3] == r"$\phi$"
-    # three DEM times as symbols in every panel; the model (no phi in its scene) has no I or phi lines
+    # three DEM times as symbols and model lines in every panel; the model's phi is its scene's
+    # (uniform) and its I the hydrostatic one of that phi
     assert [len(_markers(ax)) for ax in profile_panels] == [3, 3, 3, 3]
-    assert [len(_curves(ax)) for ax in profile_panels] == [3, 3, 0, 0]
+    assert [len(_curves(ax)) for ax in profile_panels] == [3, 3, 3, 3]
+    for line in _curves(profile_panels[3]):
+        np.testing.assert_array_equal(line.get_xdata(), dataset_scene(model).flow.phi)
     assert main(["plot", "kinematics", str(write_netcdf(dem, tmp_path / "f.nc")),
                  str(write_netcdf(model, tmp_path / "p.nc")), "-o", str(tmp_path / "kin")]) == 0
     assert (tmp_path / "kin.png").stat().st_size > 10_000

@@ -110,4 +110,4 @@ def test_bad_settings_name_the_key(run, settings, key):
 def test_analysis_on_a_reader_without_the_extra_columns(run):
     reader = ChuteDumpReader(str(run / "flow.0.dump"), additional_columns=["z"], dt=0.01)
     with pytest.raises(ValueError, match=r"additional_columns=\['z', 'radius'\]; missing \['radius'\]"):
-        ChuteProfiles(reader, [0.0, 1.0, 2.0], np.zeros(reader.n_atoms, bool), 0.0, 0, 0.01)
+        ChuteProfiles(reader, [0.0, 1.0, 2.0], np.zeros(reader.n_atoms, int), [1.0, 1.0], 0.0, 0, 0.01)

@@ -41,6 +41,35 @@ def test_lattice_layers_give_exact_volume_fractions(tmp_path, per_layer):
     assert float(ds.mass_below.max()) == 0.0 and float(ds.mass_above.max()) == 0.0
 
 
+#: Three species of other sizes and densities (types 1 .. 3), and their layers of 16 sites.
+TERNARY = {"species": [{"name": "fine", "diameter": 1.0, "density": 1.0, "fraction": 0.3},
+                       {"name": "coarse", "diameter": 1.5, "density": 0.5, "fraction": 0.3},
+                       {"name": "heavy", "diameter": 1.2, "density": 3.0, "fraction": 0.4}]}
+TERNARY_DIAMETERS = {1: 1.0, 2: 1.5, 3: 1.2}
+TERNARY_SITES = [[1] * 16, [2] * 8 + [3] * 8, [1, 2, 3, 3] * 4, [3] * 16, [2] * 15 + [1]]
+
+
+def test_three_species_lattice_gives_exact_fractions_summing_to_one(tmp_path):
+    layers = [layer(SPACING * (k + 0.5), kinds, SPACING, TERNARY_DIAMETERS) for k, kinds in enumerate(TERNARY_SITES)]
+    run = write_run(tmp_path, [frame(layers, vx=lambda h: 0.5 * h)] * 2, scene={"mixture": TERNARY})
+    ds = reduce_run(run, {"bin_width": SPACING, "y_max": SPACING * len(TERNARY_SITES)})
+    assert list(ds.species.values) == ["fine", "coarse", "heavy"] and "f_L" not in ds
+    volume = {t: np.pi / 6 * d**3 for t, d in TERNARY_DIAMETERS.items()}
+    exact = np.array([[sum(volume[t] for t in sites if t == k) for k in (1, 2, 3)] for sites in TERNARY_SITES])
+    exact /= exact.sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(ds.f.isel(time=0).values.T, exact, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(ds.f.sum("species").values, 1.0, rtol=1e-14)
+    # u_x is mass weighted with each species' density: every grain of a layer moves at 0.5 h
+    np.testing.assert_allclose(ds.u_x.values[0], 0.5 * ds.y.values, rtol=1e-6)
+    # centres of mass of each species: the mean centre height of its grains
+    heights = {k: [SPACING * (j + 0.5) for j, sites in enumerate(TERNARY_SITES) for t in sites if t == k] for k in (1, 2, 3)}
+    np.testing.assert_allclose(ds.y_com.isel(time=0).values, [np.mean(heights[k]) for k in (1, 2, 3)], rtol=1e-12)
+    densities = {1: 1.0, 2: 0.5, 3: 3.0}
+    mass = sum(6 / np.pi * densities[t] * volume[t] for sites in TERNARY_SITES for t in sites)
+    assert ds.attrs["mass_total"] == pytest.approx(mass, rel=1e-12)
+    assert ds.attrs["n_heavy"] == sum(sites.count(3) for sites in TERNARY_SITES)
+
+
 def test_uniform_velocity_block(tmp_path):
     layers = [layer(SPACING * (k + 0.5), 1 + k % 2, SPACING) for k in range(6)]
     ds = reduce_run(write_run(tmp_path, [frame(layers, vx=1.3)]), {"bin_width": 0.7})
@@ -169,5 +198,5 @@ def test_cli_writes_netcdf_with_units(tmp_path, capsys):
     ds = read_netcdf(out)
     assert ds.sizes["time"] == 2 and ds.y.values[1] - ds.y.values[0] == pytest.approx(0.5)
     for var in ds.variables.values():
-        assert var.attrs["units"] and var.attrs["long_name"]
+        assert var.attrs["long_name"] and (var.dtype.kind in "USO" or var.attrs["units"])  # (labels have no units)
     assert "size_ratio: 1.5" in ds.attrs["scene"] and "bin_width: 0.5" in ds.attrs["reduction"]

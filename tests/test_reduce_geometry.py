@@ -54,16 +54,20 @@ def test_many_spheres_conserve_volume_and_match_the_reference(rng):
 
 
 def test_bin_frame_mass_momentum_and_stress_shares(rng):
-    n = 200
-    zc, radius = rng.uniform(0.0, 8.0, n), rng.choice([0.5, 0.75], n)
-    large = radius > 0.6
+    n = 300
+    zc, radius = rng.uniform(0.0, 8.0, n), rng.choice([0.5, 0.75, 0.6], n)
+    species = np.searchsorted([0.5, 0.6, 0.75], radius)  # three species, 0 .. 2
+    densities = np.array([1.0, 2.5, 0.7])
     vx, vz = rng.normal(size=n), rng.normal(size=n)
     stress = {key: rng.normal(size=n) for key in ("stress_xx", "stress_yy", "stress_zz", "stress_xz")}
     edges = np.linspace(1.0, 7.0, 13)
-    out = bin_frame(zc, radius, large, vx, vz, edges, stress=stress, remove_streaming=False)
+    out = bin_frame(zc, radius, species, densities, vx, vz, edges, stress=stress, remove_streaming=False)
     volume = 4.0 / 3.0 * np.pi * radius**3
-    np.testing.assert_allclose(out[0].sum(), volume[~large].sum(), rtol=1e-13)
-    np.testing.assert_allclose(out[1].sum(), volume[large].sum(), rtol=1e-13)
-    np.testing.assert_allclose(out[3].sum(), np.sum(6.0 / np.pi * volume * vx), rtol=1e-12)
-    for row, key in enumerate(("stress_xx", "stress_yy", "stress_zz", "stress_xz"), start=5):
+    for k in range(3):
+        np.testing.assert_allclose(out[k].sum(), volume[species == k].sum(), rtol=1e-13)
+    np.testing.assert_allclose(out[3].sum(), np.sum(2.0 * radius * volume), rtol=1e-13)  # volume x diameter
+    mass = 6.0 / np.pi * densities[species] * volume
+    np.testing.assert_allclose(out[4].sum(), np.sum(mass * vx), rtol=1e-12)
+    np.testing.assert_allclose(out[5].sum(), np.sum(mass * vz), rtol=1e-12)
+    for row, key in enumerate(("stress_xx", "stress_yy", "stress_zz", "stress_xz"), start=6):
         np.testing.assert_allclose(out[row].sum(), stress[key].sum(), rtol=1e-12)

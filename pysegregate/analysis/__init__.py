@@ -1,8 +1,9 @@
 """Calibration of the continuum closures on DEM fields, comparison metrics and figures.
 
-Modules: :mod:`.fields` (bulk window, grid matching), :mod:`.calibration` (least-squares fits,
-uncertainty, identifiability), :mod:`.metrics` (prediction against DEM), :mod:`.plots`
-(paper-style figures) and :mod:`.cli` (``pysegregate calibrate``, ``compare``, ``plot``).
+Modules: :mod:`.fields` (bulk window, grid matching, the scene of a file), :mod:`.calibration`
+(least-squares fits, uncertainty, identifiability), :mod:`.rheology` (the mixture rheology
+measured in DEM fields), :mod:`.metrics` (prediction against DEM), :mod:`.plots` (paper-style
+figures) and :mod:`.cli` (``pysegregate calibrate``, ``compare``, ``plot``).
 """
 
 from pysegregate.analysis.calibration import (

@@ -9,7 +9,7 @@ from pathlib import Path
 from pysegregate.analysis import calibration as cal
 from pysegregate.analysis import plots
 from pysegregate.analysis.metrics import compare
-from pysegregate.analysis.fields import Window
+from pysegregate.analysis.fields import Window, check_pair
 from pysegregate.cli import UsageError
 from pysegregate.io import check_output, read_netcdf, write_json, write_yaml
 
@@ -45,6 +45,8 @@ def _compare_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steady-fraction", type=_fraction, default=0.1,
                    help="steady value = mean over this last fraction of the time range (default 0.1)")
     p.add_argument("--level", type=_fraction, default=0.9, help="fraction of the final segregation for t90 (default 0.9)")
+    p.add_argument("--force", action="store_true",
+                   help="compare even when the files describe different scenes (mixture, start or height)")
     _window_arguments(p)
     p.set_defaults(func=_compare)
 
@@ -60,6 +62,8 @@ def _plot_arguments(p: argparse.ArgumentParser) -> None:
         q.add_argument("-o", "--output", required=True, help="output stem: writes STEM.png and STEM.pdf")
         if kind in ("profiles", "kinematics"):
             q.add_argument("--times", nargs="+", type=float, help="times to show (default: 5 evenly spaced)")
+        q.add_argument("--force", action="store_true",
+                       help="draw predictions of another scene (mixture, start or height) than the DEM fields")
         q.set_defaults(func=_plot)
     q = kinds.add_parser("summary", help="one metric per size ratio and configuration over scenes")
     q.add_argument("metrics", nargs="+", help="metrics JSON files written by `pysegregate compare`")
@@ -128,7 +132,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 def _compare(args: argparse.Namespace) -> int:
     check_output(args.output)
     metrics = compare(read_netcdf(args.fields), read_netcdf(args.prediction), _window(args),
-                      steady_fraction=args.steady_fraction, level=args.level)
+                      steady_fraction=args.steady_fraction, level=args.level, force=args.force)
     metrics["files"] = {"fields": args.fields, "prediction": args.prediction}
     write_json(metrics, args.output)
     print(f"wrote {args.output}")
@@ -142,8 +146,9 @@ def _read_metrics(path: str) -> dict:
         metrics = json.loads(Path(path).read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path} is not {what}: {exc}") from None
-    if not isinstance(metrics, dict) or not isinstance(metrics.get("scene"), dict) or "size_ratio" not in metrics["scene"]:
-        raise ValueError(f"{path} is not {what}: it has no scene.size_ratio")
+    scene = metrics.get("scene") if isinstance(metrics, dict) else None
+    if not isinstance(scene, dict) or not ({"size_ratio", "species"} & set(scene)):
+        raise ValueError(f"{path} is not {what}: it has no scene.size_ratio or scene.species")
     return metrics
 
 
@@ -157,6 +162,9 @@ def _plot(args: argparse.Namespace) -> int:
             raise UsageError(f"--label: {len(labels)} labels for {len(args.predictions)} predictions")
         models = {label: read_netcdf(p) for label, p in zip(labels, args.predictions)}
         dem = read_netcdf(args.fields)
+        if not args.force:
+            for label, path in zip(labels, args.predictions):
+                check_pair(dem, models[label], f"the prediction {path}")
         if args.kind == "profiles":
             fig = plots.profile_figure(dem, models, times=args.times)
         elif args.kind == "kinematics":

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from pysegregate.analysis.fields import KINEMATICS, Window, bulk_mask, check_fields, kinematic_fields, on_grid, scene_of
+from pysegregate.analysis.fields import (KINEMATICS, REQUIRED, SPECIES_REQUIRED, Window, bulk_mask, check_fields,
+                                         check_pair, dataset_scene, kinematic_fields, on_grid, with_species)
 
 __all__ = ["compare", "compare_kinematics", "time_to_fraction", "steady_value"]
 
@@ -52,15 +53,17 @@ def _rms_rows(x: np.ndarray) -> list[float | None]:
 
 
 def _scene_summary(ds: xr.Dataset) -> dict:
-    scene = scene_of(ds)
-    mixture = scene.get("mixture", {})
+    scene = dataset_scene(ds)
+    mixture = scene.mixture
+    composition = ({"size_ratio": mixture.size_ratio, "f_large": mixture.f_large} if mixture.is_binary else
+                   {"species": [{"name": s.name, "diameter": s.diameter, "density": s.density, "fraction": s.fraction}
+                                for s in mixture.species]})
     return {
-        "name": scene.get("name"),
-        "size_ratio": mixture.get("size_ratio"),
-        "f_large": mixture.get("f_large"),
-        "initial": mixture.get("initial") if isinstance(mixture.get("initial"), str) else "profile",
-        "angle_deg": scene.get("flow", {}).get("angle_deg"),
-        "momentum": scene.get("momentum", {}).get("model"),
+        "name": scene.name,
+        **composition,
+        "initial": mixture.start,
+        "angle_deg": scene.flow.angle_deg,
+        "momentum": scene.momentum.model,
     }
 
 
@@ -70,6 +73,7 @@ def compare(
     window: Window = Window(),
     steady_fraction: float = 0.1,
     level: float = 0.9,
+    force: bool = False,
 ) -> dict:
     """Compare a prediction with DEM fields.
 
@@ -85,6 +89,8 @@ def compare(
         The steady value of a series is its mean over this last fraction of the time range.
     level : float
         Fraction of the final segregation that defines the segregation time (0.9: t90).
+    force : bool
+        Compare even when the two files describe different scenes (:func:`~.fields.check_pair`).
 
     Returns
     -------
@@ -93,36 +99,55 @@ def compare(
         (per DEM output time, and ``rms_f_L_bulk_overall``), ``steady_y_com_L``/``_S`` (DEM,
         model, model - DEM), ``t90`` (DEM, model, model/DEM): the time at which the segregation
         y_com_L - y_com_S has covered ``level`` of its change from the window's first time to
-        its steady value; plus the window and the scenes compared; plus the kinematic metrics
+        its steady value (these for binary files); for every mixture, per species name,
+        ``rms_y_com``, ``rms_f_bulk``, ``steady_y_com``, ``t90_y_com`` (the time at which the
+        species' centre of mass has covered ``level`` of its change), and ``rms_f_bulk_overall``
+        over all species; plus the window and the scenes compared; plus the kinematic metrics
         of :func:`compare_kinematics` (``rms_u_x``, ``rms_shear_rate``, ``rms_inertial_number``,
         ``rms_phi``, ``rms_U``, ``U``).
     """
     check_fields(dem, "DEM fields")
     check_fields(model, "prediction")
+    if not force:
+        check_pair(dem, model)
     tmask = window.times(dem)
     ymask = bulk_mask(dem, window)
-    d = dem.isel(time=np.flatnonzero(tmask))
+    d = with_species(dem.isel(time=np.flatnonzero(tmask)))
     time = d["time"].values
-    m = on_grid(model, time, d["y"].values[ymask])
-
-    df = m["f_L"].values - d["f_L"].values[:, ymask]
+    m = on_grid(with_species(model), time, d["y"].values[ymask], SPECIES_REQUIRED)
     out = {
         "scene": _scene_summary(dem),
         "model": _scene_summary(model),
         "window": window.to_dict(),
         "bulk_y": [float(v) for v in d["y"].values[ymask][[0, -1]]],
+    }
+    if "f_L" in dem.variables and "f_L" in model.variables:
+        binary = on_grid(model, time, d["y"].values[ymask], REQUIRED)
+        out.update(_binary_metrics(d, binary, _series(d, model, binary), ymask, steady_fraction, level))
+    out.update(_species_metrics(d, m, _series(d, with_species(model), m), ymask, steady_fraction, level))
+    out.update(compare_kinematics(dem, model, window, steady_fraction))
+    return out
+
+
+def _series(d: xr.Dataset, model: xr.Dataset, on_dem_times: xr.Dataset) -> dict:
+    """The series of steady values and segregation times: each on its own output times (the
+    model's on the DEM times, ``on_dem_times``, if it has fewer of its own in the window)."""
+    time = d["time"].values
+    native = model.isel(time=np.flatnonzero((model["time"].values >= time[0]) & (model["time"].values <= time[-1])))
+    return {"dem": d, "model": native if native["time"].size >= time.size else on_dem_times}
+
+
+def _binary_metrics(d, m, series, ymask, steady_fraction, level) -> dict:
+    """rms_y_com_L/_S, rms_f_L_bulk(_overall), steady_y_com_L/_S and t90 of a binary pair of files
+    (``m``: the prediction on the DEM times and bulk bins)."""
+    time = d["time"].values
+    df = m["f_L"].values - d["f_L"].values[:, ymask]
+    out = {
         "rms_y_com_L": _rms(m["y_com_L"].values - d["y_com_L"].values),
         "rms_y_com_S": _rms(m["y_com_S"].values - d["y_com_S"].values),
         "rms_f_L_bulk": {"time": time.tolist(), "value": _rms_rows(df)},
         "rms_f_L_bulk_overall": _rms(df[np.isfinite(df)]),
     }
-
-    # Steady values and segregation times: each series on its own output times (the model's on
-    # the DEM times if it has fewer of its own in the window).
-    native = model.isel(time=np.flatnonzero(
-        (model["time"].values >= time[0]) & (model["time"].values <= time[-1])
-    ))
-    series = {"dem": d, "model": native if native["time"].size >= time.size else m}
     for species in ("L", "S"):
         name = f"y_com_{species}"
         values = {k: steady_value(s["time"].values, s[name].values, steady_fraction) for k, s in series.items()}
@@ -133,7 +158,28 @@ def compare(
         t90[key] = time_to_fraction(s["time"].values, seg, steady_value(s["time"].values, seg, steady_fraction), level)
     t90["ratio"] = t90["model"] / t90["dem"] if t90["dem"] and t90["model"] is not None else None
     out["t90"] = {"level": level, **t90}
-    out.update(compare_kinematics(dem, model, window, steady_fraction))
+    return out
+
+
+def _species_metrics(d, m, series, ymask, steady_fraction, level) -> dict:
+    """Per species: RMS of y_com and of f in the bulk, steady y_com, t90 of its y_com; and the RMS
+    of f over all species."""
+    names = [str(n) for n in d["species"].values]
+    df = m["f"].values - d["f"].values[:, :, ymask]
+    out = {"rms_y_com": {}, "rms_f_bulk": {}, "rms_f_bulk_overall": _rms(df[np.isfinite(df)]),
+           "steady_y_com": {}, "t90_y_com": {}}
+    for k, name in enumerate(names):
+        out["rms_y_com"][name] = _rms(m["y_com"].values[:, k] - d["y_com"].values[:, k])
+        rows = df[:, k]
+        out["rms_f_bulk"][name] = _rms(rows[np.isfinite(rows)])
+        values = {key: steady_value(s["time"].values, s["y_com"].values[:, k], steady_fraction)
+                  for key, s in series.items()}
+        out["steady_y_com"][name] = {**values, "difference": values["model"] - values["dem"]}
+        t90 = {key: time_to_fraction(s["time"].values, s["y_com"].values[:, k],
+                                     steady_value(s["time"].values, s["y_com"].values[:, k], steady_fraction), level)
+               for key, s in series.items()}
+        t90["ratio"] = t90["model"] / t90["dem"] if t90["dem"] and t90["model"] is not None else None
+        out["t90_y_com"][name] = {"level": level, **t90}
     return out
 
 

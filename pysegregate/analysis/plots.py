@@ -1,9 +1,10 @@
 """Paper-style figures: DEM as symbols, models as lines (matplotlib, no pyplot state).
 
 * :func:`profile_figure`: f_L(y) at several times, DEM symbols and model lines of the same
-  colour (the paper's Fig. 1a);
-* :func:`com_figure`: y_com of the large (blue) and small (green) species against time, DEM
-  symbols and model lines, one line style per model (Fig. 1b), so that several models overlay;
+  colour (the paper's Fig. 1a); for other mixtures one panel per species;
+* :func:`com_figure`: y_com of the large (blue) and small (green) species against time (one
+  colour and marker per species for other mixtures), DEM symbols and model lines, one line style
+  per model (Fig. 1b), so that several models overlay;
 * :func:`kinematics_figure`: the bulk mean velocity U(t) and the profiles u_x(y), shear rate, I
   and phi at a few times, DEM symbols and model lines (one figure per scene);
 * :func:`summary_figure`: one metric per size ratio and initial configuration over many scenes.
@@ -21,12 +22,15 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from pysegregate.analysis.fields import KINEMATICS, kinematic_fields, on_grid
+from pysegregate.analysis.fields import KINEMATICS, SPECIES_REQUIRED, kinematic_fields, on_grid, with_species
 from pysegregate.io import atomic_path
 
 __all__ = ["profile_figure", "com_figure", "kinematics_figure", "summary_figure", "save_figure", "metric_value"]
 
 LARGE, SMALL = "tab:blue", "tab:green"
+SPECIES_STYLES = tuple(zip(("tab:green", "tab:blue", "tab:orange", "tab:red", "tab:purple", "tab:brown", "tab:pink",
+                            "tab:olive"), ("s", "o", "^", "v", "D", "P", "X", "*")))
+"""(colour, DEM marker) of each species of a figure, in the species order: at most this many species."""
 LINESTYLES = ("-", "--", ":", "-.", (0, (6, 2, 1, 2, 1, 2)), (0, (1, 4)))
 """One line style per model of a figure: at most this many models."""
 MARKERS = {"lnb": "o", "snb": "s", "mixed": "^"}
@@ -45,6 +49,31 @@ def _models(models: xr.Dataset | Mapping[str, xr.Dataset] | None) -> dict[str, x
     return dict(models)
 
 
+def _species_styles(ds: xr.Dataset) -> dict[str, tuple[str, str]]:
+    """Species name -> (colour, marker): blue circles for the large and green squares for the small
+    species of a binary file, :data:`SPECIES_STYLES` otherwise (refusing more species than styles)."""
+    names = [str(n) for n in with_species(ds)["species"].values]
+    if "f_L" in ds.variables:  # the large species first
+        large = names[names.index("large") if "large" in names else 1]
+        small = next(n for n in names if n != large)
+        return {large: (LARGE, "o"), small: (SMALL, "s")}
+    if len(names) > len(SPECIES_STYLES):
+        raise ValueError(f"{len(names)} species for one figure: at most {len(SPECIES_STYLES)} (one colour and "
+                         "marker each)")
+    return dict(zip(names, SPECIES_STYLES))
+
+
+def _com_spread(ds: xr.Dataset, name: str) -> np.ndarray | None:
+    """One seed-to-seed standard deviation of the centre of mass of species ``name`` (None for one seed)."""
+    seeds = int(ds.attrs.get("n_seeds", 1))
+    if seeds < 2:
+        return None
+    if "y_com_sem" in ds:
+        return ds["y_com_sem"].sel(species=name).values * np.sqrt(seeds)
+    legacy = {"large": "y_com_L_sem", "small": "y_com_S_sem"}.get(name)
+    return ds[legacy].values * np.sqrt(seeds) if legacy in ds else None
+
+
 def _pick_times(dem: xr.Dataset, times: Sequence[float] | None, n_times: int) -> np.ndarray:
     t = dem["time"].values
     wanted = np.linspace(t[0], t[-1], n_times) if times is None else np.asarray(times, float)
@@ -57,7 +86,8 @@ def profile_figure(
     times: Sequence[float] | None = None,
     n_times: int = 5,
 ) -> Figure:
-    """Large-species fraction profiles f_L(y) at several times.
+    """Large-species fraction profiles f_L(y) at several times (one panel per species' f(y) for
+    mixtures that are not binary ones of equal densities).
 
     Parameters
     ----------
@@ -71,47 +101,71 @@ def profile_figure(
         Number of times when ``times`` is not given.
     """
     models = _models(models)
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
+    binary = "f_L" in dem.variables
+    panels = ["f_L"] if binary else [str(n) for n in dem["species"].values]
+    if not binary:
+        _species_styles(dem)  # (refuses too many species)
+    fig = Figure(figsize=(6.0 if binary else 3.2 * len(panels) + 1.5, 4.5), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(panels), sharey=True))
     shown = _pick_times(dem, times, n_times)
     colours = [f"C{i % 10}" for i in range(shown.size)]
-    for t, colour in zip(shown, colours):
-        ax.plot(dem["f_L"].sel(time=t).values, dem["y"].values, ls="none", marker="o", mfc="none", color=colour)
-        for style, (label, model) in zip(LINESTYLES, models.items()):
-            m = on_grid(model, np.array([t]))
-            ax.plot(m["f_L"].values[0], model["y"].values, ls=style, color=colour)
-    ax.set_xlabel(r"$f_L$")
-    ax.set_ylabel(Y_LABEL)
-    ax.set_xlim(-0.02, 1.02)
+    for ax, panel in zip(axes, panels):
+        def profile(ds):
+            return ds["f_L"] if binary else ds["f"].sel(species=panel)
+
+        for t, colour in zip(shown, colours):
+            ax.plot(profile(dem).sel(time=t).values, dem["y"].values, ls="none", marker="o", mfc="none", color=colour)
+            for style, (label, model) in zip(LINESTYLES, models.items()):
+                m = on_grid(model if binary else with_species(model), np.array([t]),
+                            names=None if binary else SPECIES_REQUIRED)
+                ax.plot(profile(m).values[0], model["y"].values, ls=style, color=colour)
+        ax.set_xlabel(r"$f_L$" if binary else f"$f$ ({panel})")
+        ax.set_xlim(-0.02, 1.02)
+    axes[0].set_ylabel(Y_LABEL)
     handles = [Line2D([], [], color=c, marker="o", mfc="none", ls="none", label=f"{T_LABEL} = {t:.4g}")
                for t, c in zip(shown, colours)]
     handles.append(Line2D([], [], color="k", marker="o", mfc="none", ls="none", label="DEM"))
     handles += [Line2D([], [], color="k", ls=s, label=label) for s, label in zip(LINESTYLES, models)]
-    ax.legend(handles=handles, fontsize="small", frameon=False, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    axes[-1].legend(handles=handles, fontsize="small", frameon=False, loc="center left", bbox_to_anchor=(1.01, 0.5))
     return fig
 
 
 def com_figure(dem: xr.Dataset | None, models: xr.Dataset | Mapping[str, xr.Dataset] | None = None) -> Figure:
-    """Centres of mass of the large (blue) and small (green) species against time.
+    """Centres of mass of the species against time: the large (blue) and small (green) species of a
+    binary mixture, one colour and marker per species (:data:`SPECIES_STYLES`) of any other.
 
     Parameters
     ----------
     dem : xarray.Dataset or None
-        DEM fields (symbols).
+        DEM fields (symbols; for fields averaged over seeds, the band of one seed-to-seed standard
+        deviation around the mean, from the standard errors ``y_com_sem`` (``y_com_L_sem``,
+        ``y_com_S_sem``) and ``n_seeds``).
     models : Dataset or mapping label -> Dataset, optional
         Predictions (lines, one line style per model: e.g. quasi-steady and transient).
     """
     models = _models(models)
+    reference = dem if dem is not None else next(iter(models.values()), None)
+    styles = _species_styles(reference) if reference is not None else {}
     fig = Figure(figsize=(6.5, 3.8), layout="constrained")
     ax = fig.add_subplot()
     if dem is not None:
-        every = max(1, dem["time"].size // 40)
-        d = dem.isel(time=slice(None, None, every))
-        ax.plot(d["time"].values, d["y_com_L"].values, ls="none", marker="o", mfc="none", color=LARGE, label="large, DEM")
-        ax.plot(d["time"].values, d["y_com_S"].values, ls="none", marker="s", mfc="none", color=SMALL, label="small, DEM")
+        seeds = int(dem.attrs.get("n_seeds", 1))
+        d = with_species(dem)
+        for name, (colour, _) in styles.items():
+            spread = _com_spread(dem, name)
+            if spread is not None:
+                com = d["y_com"].sel(species=name).values
+                ax.fill_between(d["time"].values, com - spread, com + spread, color=colour, alpha=0.2, lw=0,
+                                label=f"{name}, DEM seed spread ({seeds} seeds)")
+        every = max(1, d["time"].size // 40)
+        sparse = d.isel(time=slice(None, None, every))
+        for name, (colour, marker) in styles.items():
+            ax.plot(sparse["time"].values, sparse["y_com"].sel(species=name).values, ls="none", marker=marker,
+                    mfc="none", color=colour, label=f"{name}, DEM")
     for style, (label, model) in zip(LINESTYLES, models.items()):
-        ax.plot(model["time"].values, model["y_com_L"].values, ls=style, color=LARGE, label=f"large, {label}")
-        ax.plot(model["time"].values, model["y_com_S"].values, ls=style, color=SMALL, label=f"small, {label}")
+        m = with_species(model)
+        for name, (colour, _) in styles.items():
+            ax.plot(m["time"].values, m["y_com"].sel(species=name).values, ls=style, color=colour, label=f"{name}, {label}")
     ax.set_xlabel(T_LABEL)
     ax.set_ylabel(r"$y_{\mathrm{com}}/d$")
     ax.legend(fontsize="small", frameon=False, loc="center left", bbox_to_anchor=(1.01, 0.5))
@@ -212,7 +266,8 @@ _METRIC_LABELS = {
 
 
 def summary_figure(metrics: Sequence[Mapping], metric: str = "rms_y_com_L") -> Figure:
-    """One metric per size ratio, one series per initial configuration (and model).
+    """One metric per size ratio, one series per initial configuration (and model); mixtures of N
+    species at their largest size ratio, one series per mixture and start.
 
     Parameters
     ----------
@@ -226,9 +281,15 @@ def summary_figure(metrics: Sequence[Mapping], metric: str = "rms_y_com_L") -> F
         value = metric_value(m, metric)
         if value is None:
             continue
-        scene = m["scene"]
-        key = (scene.get("initial") or "?", scene.get("f_large"), m.get("model", {}).get("momentum") or "model")
-        series.setdefault(key, []).append((scene["size_ratio"], value))
+        summary = m["scene"]  # the scene summary of a metrics file (compare)
+        if "size_ratio" in summary:
+            ratio, initial = summary["size_ratio"], summary.get("initial") or "?"
+        else:  # a mixture of N species: its largest size ratio; its species name the series
+            diameters = [s["diameter"] for s in summary["species"]]
+            ratio = max(diameters) / min(diameters)
+            initial = f"{'/'.join(s['name'] for s in summary['species'])}: {summary.get('initial') or '?'}"
+        key = (initial, summary.get("f_large"), m.get("model", {}).get("momentum") or "model")
+        series.setdefault(key, []).append((ratio, value))
     if not series:
         raise ValueError(f"no scene has a value of {metric!r}")
     fig = Figure(figsize=(5.5, 3.5), layout="constrained")

@@ -17,7 +17,7 @@ from MDAnalysis.analysis.backends import BackendMultiprocessing
 from MDAnalysis.analysis.base import AnalysisBase
 from MDAnalysis.analysis.results import ResultsGroup
 
-from pysegregate.reduce.binning import STRESS_COLUMNS, STRESS_SUMS, SUMS, bin_frame
+from pysegregate.reduce.binning import STRESS_COLUMNS, bin_frame, sum_names
 
 __all__ = ["ChuteProfiles", "ForkserverBackend", "sums_dataset"]
 
@@ -47,8 +47,10 @@ class ChuteProfiles(AnalysisBase):
         columns of :data:`~pysegregate.reduce.binning.STRESS_COLUMNS`.
     edges : array_like
         Bin edges in the LAMMPS z coordinate (fixed for the whole run).
-    large : array_like of bool
-        Species of each atom in reader order (atom id order).
+    species : array_like of int
+        Species index (0 .. N - 1) of each atom in reader order (atom id order).
+    densities : array_like of float
+        Relative material density of each of the N species.
     base_top : float
         LAMMPS z of the base top; heights are reported from it.
     tilt_step : int
@@ -63,10 +65,10 @@ class ChuteProfiles(AnalysisBase):
     Attributes
     ----------
     results.sums : numpy.ndarray, shape (n_frames, n_sums, n_bins + 2)
-        Per-frame sums (rows as :data:`SUMS` then :data:`STRESS_SUMS`; bins extended by the
+        Per-frame sums (rows as :func:`~pysegregate.reduce.binning.sum_names`; bins extended by the
         parts below and above the bin range).
-    results.com : numpy.ndarray, shape (n_frames, 2)
-        Mean centre height of the small and the large grains above ``base_top``.
+    results.com : numpy.ndarray, shape (n_frames, N)
+        Mean centre height of the grains of each species above ``base_top``.
     results.step, results.area : numpy.ndarray, shape (n_frames,)
         LAMMPS step and box cross-section Lx * Ly of each frame.
     results.time : numpy.ndarray, shape (n_frames,)
@@ -81,16 +83,18 @@ class ChuteProfiles(AnalysisBase):
     def get_supported_backends(cls):
         return ("serial", "multiprocessing", "dask")
 
-    def __init__(self, reader, edges, large, base_top, tilt_step, dt, stress=False, remove_streaming=True, **kwargs):
+    def __init__(self, reader, edges, species, densities, base_top, tilt_step, dt, stress=False, remove_streaming=True,
+                 **kwargs):
         super().__init__(reader, **kwargs)
         self._edges = np.asarray(edges, dtype=float)
-        self._large = np.asarray(large, dtype=bool)
+        self._species = np.asarray(species, dtype=int)
+        self._densities = np.asarray(densities, dtype=float)
         self._base_top = float(base_top)
         self._tilt_step = int(tilt_step)
         self._dt = float(dt)
         self._stress = bool(stress)
         self._remove_streaming = bool(remove_streaming)
-        self._names = SUMS + (STRESS_SUMS if self._stress else ())
+        self._names = sum_names(self._densities.size, self._stress)
         needed = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if self._stress else [])
         missing = [col for col in needed if col not in reader.ts.data]
         if missing:
@@ -99,7 +103,7 @@ class ChuteProfiles(AnalysisBase):
     def _prepare(self):
         n = self.n_frames
         self.results.sums = np.zeros((n, len(self._names), self._edges.size + 1))
-        self.results.com = np.zeros((n, 2))
+        self.results.com = np.zeros((n, self._densities.size))
         self.results.step = np.zeros(n, dtype=np.int64)
         self.results.area = np.zeros(n)
 
@@ -109,10 +113,11 @@ class ChuteProfiles(AnalysisBase):
         z, radius = ts.data["z"], ts.data["radius"]
         stress = {key: ts.data[col] for key, col in STRESS_COLUMNS.items()} if self._stress else None
         self.results.sums[i] = bin_frame(
-            z, radius, self._large, ts.velocities[:, 0].astype(float), ts.velocities[:, 2].astype(float),
-            self._edges, stress=stress, remove_streaming=self._remove_streaming,
+            z, radius, self._species, self._densities, ts.velocities[:, 0].astype(float),
+            ts.velocities[:, 2].astype(float), self._edges, stress=stress, remove_streaming=self._remove_streaming,
         )
-        for j, members in enumerate((~self._large, self._large)):
+        for j in range(self._densities.size):
+            members = self._species == j
             count = np.count_nonzero(members)
             self.results.com[i, j] = np.sum(z[members]) / count - self._base_top if count else np.nan
         self.results.step[i] = ts.data["step"]
@@ -141,6 +146,5 @@ def sums_dataset(parts) -> xr.Dataset:
     keep = np.r_[True, np.diff(np.maximum.accumulate(step)) > 0]
     sums, com = join("sums")[keep], join("com")[keep]
     data = {name: (("time", "bin"), sums[:, k]) for k, name in enumerate(parts[0]["names"])}
-    data.update(y_com_S=("time", com[:, 0]), y_com_L=("time", com[:, 1]), area=("time", join("area")[keep]),
-                step=("time", step[keep]))
+    data.update(y_com=(("time", "species"), com), area=("time", join("area")[keep]), step=("time", step[keep]))
     return xr.Dataset(data, coords={"time": join("time")[keep]})

@@ -18,6 +18,9 @@ __all__ = ["VARIABLES", "time_average", "derive_fields", "free_surface", "averag
 VARIABLES = {
     "time": ("sqrt(d/g)", "time since the tilt"),
     "y": ("d", "height above the base top (bin centre)"),
+    "species": (None, "species name"),
+    "f": ("1", "volume fraction of the species among the solids"),
+    "y_com": ("d", "centre of mass of the species above the base top"),
     "f_L": ("1", "large-species volume fraction among the solids"),
     "phi": ("1", "solids volume fraction"),
     "u_x": ("sqrt(g*d)", "mass-weighted downslope velocity"),
@@ -121,60 +124,77 @@ def free_surface(phi: np.ndarray, y: np.ndarray, fraction: float) -> np.ndarray:
     return height
 
 
-def derive_fields(sums: xr.Dataset, y_edges: np.ndarray, free_surface_fraction: float = 0.5) -> xr.Dataset:
+def derive_fields(sums: xr.Dataset, y_edges: np.ndarray, free_surface_fraction: float = 0.5, names=("small", "large"),
+                  densities=(1.0, 1.0), large: int | None = 1) -> xr.Dataset:
     """Intensive depth profiles from (window-averaged) bin sums.
 
     Parameters
     ----------
     sums : xarray.Dataset
-        Output of :func:`time_average`: sums on ``(time, bin)`` over the extended bins.
+        Output of :func:`time_average`: sums on ``(time, bin)`` over the extended bins, the
+        species volumes as ``volume_<k>``.
     y_edges : numpy.ndarray
         Bin edges as heights above the base top.
     free_surface_fraction : float
         See :func:`free_surface`.
+    names, densities : sequence
+        The species' names and relative material densities, in the order of the sums.
+    large : int or None
+        The index of the large species of a binary mixture of equal densities (then ``f_L``,
+        ``y_com_L`` and ``y_com_S`` are added), None otherwise.
 
     Returns
     -------
     xarray.Dataset
-        ``f_L``, ``phi``, ``u_x``, ``d_mix``, ``shear_rate`` (and with stress sums ``pressure``,
-        ``pressure_trace``, ``shear_stress``, ``inertial_number``, ``mu`` and their ``_trace``
-        variants) on ``(time, y)``; ``y_com_L``, ``y_com_S``, ``free_surface``,
-        ``mass_below``, ``mass_above``, ``n_frames`` on ``time``.
+        ``f(time, species, y)``, ``y_com(time, species)``; ``phi``, ``u_x``, ``d_mix``,
+        ``shear_rate`` (and with stress sums ``pressure``, ``pressure_trace``, ``shear_stress``,
+        ``inertial_number``, ``mu`` and their ``_trace`` variants) on ``(time, y)``;
+        ``free_surface``, ``mass_below``, ``mass_above``, ``n_frames`` on ``time``. The inertial
+        number uses the local mixture density.
     """
     inner = slice(1, -1)
     s = {name: var.values for name, var in sums.data_vars.items()}
     y = 0.5 * (y_edges[1:] + y_edges[:-1])
     bin_volume = s["area"][:, None] * np.diff(y_edges)[None, :]
-    solid = s["volume_S"] + s["volume_L"]
+    volumes = np.stack([s[f"volume_{k}"] for k in range(len(names))], axis=1)  # (time, species, bin)
+    solid = volumes.sum(axis=1)
+    densities = np.asarray(densities, dtype=float)
+    mass = GRAIN_DENSITY * np.einsum("k,tkb->tb", densities, volumes)
     volume = solid[:, inner]
+    fractions = _ratio(volumes[:, :, inner], volume[:, None, :])
     out = {
-        "f_L": _ratio(s["volume_L"][:, inner], volume),
         "phi": volume / bin_volume,
-        "u_x": _ratio(s["momentum_x"][:, inner], GRAIN_DENSITY * volume),
+        "u_x": _ratio(s["momentum_x"][:, inner], mass[:, inner]),
         "d_mix": _ratio(s["volume_diameter"][:, inner], volume),
     }
+    if large is not None:
+        out["f_L"] = fractions[:, large]
     out["shear_rate"] = _derivative(out["u_x"], y)
     if "stress_zz" in s:
         stress = {k: s[f"stress_{k}"][:, inner] / bin_volume for k in ("xx", "yy", "zz", "xz")}
         out["pressure"] = -stress["zz"]
         out["pressure_trace"] = -(stress["xx"] + stress["yy"] + stress["zz"]) / 3.0
         out["shear_stress"] = stress["xz"]
+        rho = GRAIN_DENSITY if np.all(densities == densities[0]) else _ratio(mass[:, inner], volume)
         for suffix, p in (("", out["pressure"]), ("_trace", out["pressure_trace"])):
-            root = np.sqrt(np.where(p > 0, p, np.nan) / GRAIN_DENSITY)
+            root = np.sqrt(np.where(p > 0, p, np.nan) / rho)
             out[f"inertial_number{suffix}"] = _ratio(np.abs(out["shear_rate"]) * out["d_mix"], root)
             out[f"mu{suffix}"] = _ratio(np.abs(stress["xz"]), p)
     data = {name: (("time", "y"), values) for name, values in out.items()}
     data.update(
-        y_com_L=("time", s["y_com_L"]),
-        y_com_S=("time", s["y_com_S"]),
+        f=(("time", "species", "y"), fractions),
+        y_com=(("time", "species"), s["y_com"]),
         free_surface=("time", free_surface(out["phi"], y, free_surface_fraction)),
-        mass_below=("time", GRAIN_DENSITY * solid[:, 0]),
-        mass_above=("time", GRAIN_DENSITY * solid[:, -1]),
+        mass_below=("time", mass[:, 0]),
+        mass_above=("time", mass[:, -1]),
         n_frames=("time", s["n_frames"]),
     )
-    ds = xr.Dataset(data, coords={"time": sums.time.values, "y": y})
+    if large is not None:
+        data.update(y_com_L=("time", s["y_com"][:, large]), y_com_S=("time", s["y_com"][:, 1 - large]))
+    ds = xr.Dataset(data, coords={"time": sums.time.values, "y": y, "species": list(names)})
     for name, var in ds.variables.items():
-        var.attrs.update(units=VARIABLES[name][0], long_name=VARIABLES[name][1])
+        units, long_name = VARIABLES[name]
+        var.attrs.update(long_name=long_name, **({} if units is None else {"units": units}))
     return ds
 
 

@@ -25,7 +25,7 @@ from pysegregate.reduce.analysis import ChuteProfiles, ForkserverBackend, sums_d
 from pysegregate.reduce.binning import GRAIN_DENSITY, STRESS_COLUMNS
 from pysegregate.reduce.dumpfile import ChuteDumpReader, DumpFileError, read_columns, read_types
 from pysegregate.reduce.fields import average_seeds, derive_fields, time_average
-from pysegregate.scene import SceneError, dump_scene, validate_scene
+from pysegregate.scene import Reduce, Scene, SceneError, merge, parse_scene
 
 __all__ = ["reduce_run", "read_metadata", "reduction_settings", "bin_edges"]
 
@@ -67,27 +67,24 @@ def read_metadata(dem_dir: str | Path) -> dict:
     return meta
 
 
-def reduction_settings(scene: Mapping, overrides: Mapping | None = None) -> tuple[dict, dict]:
-    """Return the validated scene and its ``reduce`` section with ``overrides`` applied.
+def reduction_settings(scene: Mapping, overrides: Mapping | None = None) -> Scene:
+    """The scene (dict form, as in ``metadata.json``) with ``overrides`` of its ``reduce`` section.
 
     Raises
     ------
     SceneError
         Naming the offending key and its allowed range.
     """
-    scene = dict(scene)
-    scene["reduce"] = {**scene.get("reduce", {}), **(overrides or {})}
-    full = validate_scene(scene, stages=())
-    return full, full["reduce"]
+    return parse_scene(merge(scene, {"reduce": dict(overrides or {})}))
 
 
-def bin_edges(settings: Mapping, layer_height: float) -> np.ndarray:
+def bin_edges(settings: Reduce, layer_height: float) -> np.ndarray:
     """Bin edges as heights above the base top: from ``y_min`` in steps of ``bin_width``.
 
     The range ends at ``y_max`` (or ``layer_height + y_margin``), rounded up to whole bins.
     """
-    width, y_min = settings["bin_width"], settings["y_min"]
-    y_max = settings["y_max"] if settings["y_max"] is not None else layer_height + settings["y_margin"]
+    width, y_min = settings.bin_width, settings.y_min
+    y_max = settings.y_max if settings.y_max is not None else layer_height + settings.y_margin
     n = math.ceil((y_max - y_min) / width - 1e-9)
     if n < 2:
         raise SceneError(f"'reduce.y_max' = {y_max}: must exceed y_min = {y_min} by at least two bins of width {width}")
@@ -106,16 +103,17 @@ def _check_columns(path: Path, columns: list[str], stress: bool | str) -> bool:
     return has_stress and stress is not False
 
 
-def _reduce_dump(path: Path, large: np.ndarray, edges: np.ndarray, meta: Mapping, settings: Mapping, stress: bool, n_workers: int, stop=None):
+def _reduce_dump(path: Path, species: np.ndarray, densities, edges: np.ndarray, meta: Mapping, settings: Reduce, stress: bool,
+                 n_workers: int, stop=None):
     """Per-frame sums of one dump file (frames ``[0, stop)``; with ``stop`` a truncated tail is accepted)."""
     _check_columns(path, read_columns(path)[1], stress)
     extra = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if stress else [])
     reader = ChuteDumpReader(str(path), allow_truncated=stop is not None, additional_columns=extra, dt=float(meta["dt"]))
     try:
-        if reader.n_atoms != large.size:
-            raise ValueError(f"dump file {path} has {reader.n_atoms} atoms, the first dump {large.size}; the atom count must not change")
-        analysis = ChuteProfiles(reader, meta["base_top"] + edges, large, meta["base_top"], meta["tilt_step"], meta["dt"],
-                                 stress=stress, remove_streaming=settings["remove_streaming_stress"])
+        if reader.n_atoms != species.size:
+            raise ValueError(f"dump file {path} has {reader.n_atoms} atoms, the first dump {species.size}; the atom count must not change")
+        analysis = ChuteProfiles(reader, meta["base_top"] + edges, species, densities, meta["base_top"], meta["tilt_step"],
+                                 meta["dt"], stress=stress, remove_streaming=settings.remove_streaming_stress)
         if n_workers > 1:
             analysis.run(stop=stop, backend=ForkserverBackend(n_workers), unsupported_backend=True)
         else:
@@ -134,25 +132,30 @@ def _map(func, items: list, n_workers: int):
         yield from map(func, items)
 
 
-def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mapping, n_workers: int):
+def _frame_sums(dem_dir: Path, meta: Mapping, mixture, edges: np.ndarray, settings: Reduce, n_workers: int):
     """Per-frame sums of all dumps of one run, the species counts and a note on dropped frames.
 
     With several workers, one dump file is split by frames; several files are shared out whole.
+    Atom type k + 1 is species k of ``mixture``.
     """
     paths = [dem_dir / name for name in meta["dump_files"]]
     n_atoms, columns = read_columns(paths[0])
-    stress = _check_columns(paths[0], columns, settings["stress"])
+    stress = _check_columns(paths[0], columns, settings.stress)
     types = read_types(paths[0], n_atoms, columns)
-    if not np.isin(types, (1, 2)).all():
-        raise ValueError(f"dump file {paths[0]} holds atom types {sorted(set(types.tolist()) - {1, 2})}: only flowing grains (types 1 small, 2 large) may be dumped")
-    counts = {"n_small": int(np.sum(types == 1)), "n_large": int(np.sum(types == 2))}
+    n = len(mixture.species)
+    if not np.isin(types, np.arange(1, n + 1)).all():
+        legend = ", ".join(f"{k} {name}" for k, name in enumerate(mixture.names, start=1))
+        raise ValueError(f"dump file {paths[0]} holds atom types {sorted(set(types.tolist()) - set(range(1, n + 1)))}: "
+                         f"only flowing grains (types {legend}) may be dumped")
+    counts = {f"n_{name}": int(np.sum(types == k)) for k, name in enumerate(mixture.names, start=1)}
     listed = meta.get("counts", {})
-    for kind, key in (("1", "n_small"), ("2", "n_large")):
-        if kind in listed and int(listed[kind]) != counts[key]:
-            raise ValueError(f"dump file {paths[0]} holds {counts[key]} grains of type {kind}, metadata.json 'counts' says {listed[kind]}")
+    for k, name in enumerate(mixture.names, start=1):
+        if str(k) in listed and int(listed[str(k)]) != counts[f"n_{name}"]:
+            raise ValueError(f"dump file {paths[0]} holds {counts[f'n_{name}']} grains of type {k}, metadata.json "
+                             f"'counts' says {listed[str(k)]}")
     one_file = len(paths) == 1
-    reduce_one = functools.partial(_reduce_dump, large=types == 2, edges=edges, meta=meta, settings=settings,
-                                   stress=stress, n_workers=n_workers if one_file else 1)
+    reduce_one = functools.partial(_reduce_dump, species=types - 1, densities=mixture.densities, edges=edges, meta=meta,
+                                   settings=settings, stress=stress, n_workers=n_workers if one_file else 1)
     parts, incomplete = [], ""
     results = _map(reduce_one, paths, 1 if one_file else n_workers)
     for k, path in enumerate(paths):
@@ -161,7 +164,7 @@ def _frame_sums(dem_dir: Path, meta: Mapping, edges: np.ndarray, settings: Mappi
         except DumpFileError as exc:
             read = sum(len(p["step"]) for p in parts) + exc.frame
             lost = [str(p) for p in paths[k + 1:]]
-            if not settings["keep_good_frames"]:
+            if not settings.keep_good_frames:
                 raise DumpFileError(exc.path, exc.frame, exc.last_good_step, exc.reason,
                                     hint=f"{read} good frame(s) of this run come before it; set reduce.keep_good_frames "
                                          f"(CLI --keep-good-frames) to reduce them, leaving out this file from frame {exc.frame} on"
@@ -192,8 +195,9 @@ def reduce_run(dem_dirs: str | Path | Sequence[str | Path], settings: Mapping | 
     Returns
     -------
     xarray.Dataset
-        ``f_L``, ``phi``, ``u_x``, ``shear_rate`` (and stress fields when the dumps carry them) on
-        ``(time, y)``; ``y_com_L``, ``y_com_S``, ``free_surface`` on ``time``; with several seeds,
+        ``f(time, species, y)``, ``y_com(time, species)``; ``phi``, ``u_x``, ``shear_rate`` (and
+        stress fields when the dumps carry them) on ``(time, y)``; ``free_surface`` on ``time``;
+        for a binary mixture of equal densities ``f_L``, ``y_com_L``, ``y_com_S``; with several seeds,
         the seed means and ``<name>_sem`` standard errors. Attributes ``scene`` and ``reduction``
         (YAML) record what was done.
 
@@ -207,21 +211,27 @@ def reduce_run(dem_dirs: str | Path | Sequence[str | Path], settings: Mapping | 
         raise ValueError("reduce_run needs at least one DEM output directory")
     metas = [read_metadata(d) for d in dirs]
     try:
-        scene, resolved = reduction_settings(metas[0]["scene"], settings)
+        scene = reduction_settings(metas[0]["scene"], settings)
     except SceneError as exc:
         raise SceneError(f"{dirs[0] / METADATA}: 'scene' (with the reduce settings given): {exc}") from None
+    resolved = scene.reduce
     edges = bin_edges(resolved, max(float(m["layer_height"]) for m in metas))
     runs, notes = [], []
+    mixture = scene.mixture
+    large = mixture.index(mixture.large.name) if mixture.is_binary else None
     for d, meta in zip(dirs, metas):
-        sums, counts, incomplete = _frame_sums(d, meta, edges, resolved, n_workers)
-        ds = derive_fields(time_average(sums, resolved["time_window"]), edges, resolved["free_surface_fraction"])
-        ds.attrs.update(counts, mass_total=float(GRAIN_DENSITY * (sums.volume_S + sums.volume_L).isel(time=0).sum()))
+        sums, counts, incomplete = _frame_sums(d, meta, mixture, edges, resolved, n_workers)
+        ds = derive_fields(time_average(sums, resolved.time_window), edges, resolved.free_surface_fraction,
+                           mixture.names, mixture.densities, large)
+        first = sums.isel(time=0)
+        ds.attrs.update(counts, mass_total=float(GRAIN_DENSITY * sum(rho * first[f"volume_{k}"].sum()
+                                                                    for k, rho in enumerate(mixture.densities))))
         runs.append(ds)
         notes += [f"{d}: {incomplete}"] if incomplete else []
     out = average_seeds(runs)
     out.attrs.update(
-        scene=dump_scene(scene),
-        reduction=yaml.safe_dump({**resolved, "bin_range": [float(edges[0]), float(edges[-1])]}, sort_keys=False),
+        scene=scene.text(),
+        reduction=yaml.safe_dump({**resolved.to_dict(), "bin_range": [float(edges[0]), float(edges[-1])]}, sort_keys=False),
         pressure_convention="pressure = wall-normal stress -sigma_zz (as the continuum model's P); mu, inertial_number and the "
                             "model comparison use it; pressure_trace = -trace(sigma)/3 is used by mu_trace and inertial_number_trace",
         dem_dirs="\n".join(str(d) for d in dirs),
