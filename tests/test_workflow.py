@@ -101,7 +101,7 @@ def test_stage_settings_hold_only_the_sections_the_stage_reads():
 
 
 def test_held_out_peers_are_the_other_scenes_of_the_same_size_ratio():
-    peers = held_out_peers(build_scenes(valid(read_config("paper.yaml"))))
+    peers = held_out_peers(valid(read_config("paper.yaml")))
     assert len(peers) == 11
     # r = 1.25: three initial configurations and two more compositions; r = 1.5 and 2: three each
     assert sorted(peers["r1.25_fL0.5_lnb_th25"]) == ["r1.25_fL0.25_lnb_th25", "r1.25_fL0.5_mixed_th25",
@@ -112,7 +112,23 @@ def test_held_out_peers_are_the_other_scenes_of_the_same_size_ratio():
         assert {o.split("_")[0] for o in others} == {sid.split("_")[0]}
     config = valid(read_config("test.yaml"))
     config["sweep"].append({"size_ratios": [1.5], "initial": ["lnb"], "f_large": [0.5], "angles_deg": [25.0]})
-    assert held_out_peers(build_scenes(config))["r1.5_fL0.5_lnb_th25"] == []
+    assert held_out_peers(config)["r1.5_fL0.5_lnb_th25"] == []
+
+
+def test_a_tagged_block_is_a_variant_with_its_own_ids_and_held_out_group():
+    config = valid(read_config("test.yaml"))
+    variant = {**copy.deepcopy(config["sweep"][0]), "tag": "ramp", "scene": {"dem": {"start": {"method": "ramp"}}}}
+    config["sweep"].append(variant)
+    scenes = build_scenes(valid(config))
+    assert list(scenes) == ["r2_fL0.5_lnb_th25", "r2_fL0.5_mixed_th25", "r2_fL0.5_lnb_th25_ramp", "r2_fL0.5_mixed_th25_ramp"]
+    assert scenes["r2_fL0.5_lnb_th25_ramp"]["dem"]["start"] == {"method": "ramp"}
+    assert "start" not in scenes["r2_fL0.5_lnb_th25"]["dem"]
+    peers = held_out_peers(config)
+    assert peers["r2_fL0.5_lnb_th25"] == ["r2_fL0.5_mixed_th25"]
+    assert peers["r2_fL0.5_lnb_th25_ramp"] == ["r2_fL0.5_mixed_th25_ramp"]
+    config["sweep"][-1]["tag"] = "Ramp!"
+    with pytest.raises(Exception, match="Ramp!"):
+        valid(config)
 
 
 def test_two_sweep_points_with_the_same_id_are_rejected():

@@ -58,12 +58,10 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     config = valid(read_config("reference.yaml"))
     scenes = build_scenes(config)
     shared = config["scene"]["dem"]
+    own = ("run_time", "start", "base_diameter")  # what a block of the reference config sets
     for scene in scenes.values():
         dem = scene["dem"]
-        # a block sets run_time and perhaps contact.model; the other keys, kn included, are shared
-        assert {k: v for k, v in dem.items() if k not in ("run_time", "contact")} == {
-            k: v for k, v in shared.items() if k != "contact"}
-        assert {k: v for k, v in dem["contact"].items() if k != "model"} == shared["contact"]
+        assert {k: v for k, v in dem.items() if k not in own} == {k: v for k, v in shared.items() if k not in own}
         assert scene["flow"]["height"] == config["scene"]["flow"]["height"]
     run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
     # r = 1.25 from LNB segregates slowest and runs longest, at f_L = 0.25 longest of all (its few
@@ -71,9 +69,12 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     assert run_time["r1.25_fL0.25_lnb_th25"] == max(run_time.values())
     assert run_time["r1.25_fL0.5_lnb_th25"] > run_time["r1.5_fL0.5_lnb_th25"] > run_time["r2_fL0.5_lnb_th25"]
     assert run_time["r2_fL0.5_lnb_th25"] == min(run_time.values())
-    # the three scenes that ran first keep their contact model; the others take the default
-    granular = {sid for sid, scene in scenes.items() if scene["dem"]["contact"].get("model") == "granular"}
-    assert granular == {"r1.25_fL0.5_lnb_th25", "r1.25_fL0.5_snb_th25", "r1.25_fL0.75_lnb_th25"}
+    # the paper's protocol (tilt from rest) but where a bed jams, and in the ramp variants
+    start = {sid: scene["dem"]["start"] for sid, scene in scenes.items()}
+    ramped = {sid for sid, s in start.items() if s["method"] == "ramp"}
+    assert ramped == {"r2_fL0.5_lnb_th25_ramp", "r1.5_fL0.5_lnb_th25_ramp", "r2_fL0.5_snb_th25", "r2_fL0.5_mixed_th25"}
+    assert start["r2_fL0.5_snb_th25"] == {"method": "ramp", "surface_velocity": 0.25}
+    assert {sid for sid, scene in scenes.items() if "base_diameter" in scene["dem"]} == {"r2_fL0.5_lnb_th25_base-large"}
 
 
 @pytest.mark.parametrize("seeds, words", [([0, 1], "0 is less than the minimum of 1"), ([1, 1], "non-unique"),
@@ -84,21 +85,21 @@ def test_bad_seeds_are_refused_naming_the_key(seeds, words):
     assert words in str(err.value) and "seeds" in str(err.value)
 
 
-def test_reference_campaign_dag_runs_each_mixed_seed_and_averages_them(tmp_path):
+def test_reference_campaign_dag_runs_three_seeds_of_every_scene_and_averages_them(tmp_path):
     proc = snakemake(tmp_path, "-n", "-p", "--cores", "2", configfile="reference.yaml")
     counts = job_counts(proc.stdout)
-    # 11 scenes; the three mixed starts with 3 seeds each: 8 single runs + 9 seeded runs
-    assert (counts["scene_file"], counts["dem"], counts["dem_seed"], counts["reduce"]) == (11, 8, 9, 11)
+    # the 11 scenes and 3 protocol variants, 3 seeds each
+    assert (counts["scene_file"], counts.get("dem", 0), counts["dem_seed"], counts["reduce"]) == (14, 0, 42, 14)
     reduce_cmd = re.search(rf"pysegregate reduce (.*?) --settings results/{MIXED}/", proc.stdout).group(1)
     assert reduce_cmd.split() == [f"results/{MIXED}/dem_seed{k}" for k in (1, 2, 3)]
-    assert f"pysegregate reduce results/r1.25_fL0.5_lnb_th25/dem --settings" in proc.stdout
-    # the DEM runs start in sweep order: r = 1.25 first, then r = 2, then r = 1.5
+    # the DEM runs start in sweep order: the protocol study (r = 2, then 1.5, from LNB) first
     priority = {}
     for block in re.findall(r"rule dem(?:_seed)?:\n(.*?)\n\n", proc.stdout, flags=re.S):
         scene = re.search(r"scene=([^,\s]+)", block).group(1)
         priority[scene] = int(re.search(r"priority: (\d+)", block).group(1))
-    ratio_order = [sid.split("_")[0] for sid in sorted(priority, key=priority.get, reverse=True)]
-    assert list(dict.fromkeys(ratio_order)) == ["r1.25", "r2", "r1.5"]
+    order = sorted(priority, key=priority.get, reverse=True)
+    assert order[:5] == ["r2_fL0.5_lnb_th25", "r2_fL0.5_lnb_th25_ramp", "r1.5_fL0.5_lnb_th25",
+                         "r1.5_fL0.5_lnb_th25_ramp", "r2_fL0.5_lnb_th25_base-large"]
 
 
 def test_each_seed_gets_its_own_dem_scene_file(tmp_path):

@@ -26,14 +26,18 @@ FIELDS_FROM = fields_sources(config)
 DEM_IDS = [sid for sid in SCENE_IDS if FIELDS_FROM[sid] == "dem"]
 DATA_IDS = [sid for sid in SCENE_IDS if FIELDS_FROM[sid] == "data"]
 
-# Held-out prediction of a scene: parameters fitted jointly to the OTHER scenes of its size ratio.
+# Held-out prediction of a scene: parameters fitted jointly to the OTHER scenes of its size ratio
+# (and tag).
 # A scene alone at its size ratio has none (said once here, at the start of every run).
-PEERS = held_out_peers(SCENES)
+PEERS = held_out_peers(config)
 HELDOUT_IDS = [sid for sid in SCENE_IDS if PEERS[sid]]
 for _sid in sorted(set(SCENE_IDS) - set(HELDOUT_IDS)):
+    _mixture = SCENES[_sid]["mixture"]
+    _group = (f"size_ratio = {_mixture['size_ratio']:g}" if "size_ratio" in _mixture
+              else f"its mixture ({', '.join(s['name'] for s in _mixture['species'])})")
     logger.warning(
-        f"no held-out prediction for {_sid}: it is the only scene with size_ratio = "
-        f"{SCENES[_sid]['mixture']['size_ratio']:g}, so no other scene can calibrate the model for it"
+        f"no held-out prediction for {_sid}: it is the only scene with {_group} (and its tag), so no other "
+        "scene can calibrate the model for it"
     )
 
 

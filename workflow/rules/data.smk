@@ -28,7 +28,7 @@ rule ship_fields:
         fields="results/{scene}/fields.nc",
         metadata=dem_metadata,
     output:
-        shipped="data/{scene}.nc",
+        shipped=os.path.join(config.get("data_dir") or "data", "{scene}.nc"),
     wildcard_constraints:
         scene=id_pattern(DEM_IDS),
     log:

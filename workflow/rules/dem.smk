@@ -20,6 +20,9 @@ rule dem:
     priority: dem_priority
     resources:
         tasks=config["resources"]["dem_ranks"],
+        # the job starts its own MPI launcher (pysegregate dem --ranks runs mpiexec): on SLURM the
+        # job step is then not wrapped in an srun of one task, which would hold every core
+        mpi="mpiexec",
     log:
         "results/{scene}/logs/dem.log",
     conda:

@@ -23,6 +23,15 @@ def flat(mapping, prefix):
 
 def prediction_columns(metrics, prefix=""):
     """How a prediction compares with the DEM (own-scene fit: no prefix; held-out: 'heldout_')."""
+    if "rms_y_com_L" not in metrics:  # a mixture of N species: per species
+        out = {f"{prefix}rms_f_bulk": metrics["rms_f_bulk_overall"]}
+        for name, rms in metrics["rms_y_com"].items():
+            out[f"{prefix}model_y_com_{name}_end"] = metrics["steady_y_com"][name]["model"]
+            out[f"{prefix}rms_y_com_{name}"] = rms
+            out[f"{prefix}t90_{name}_model"] = metrics["t90_y_com"][name]["model"]
+            if not prefix:
+                out[f"t90_{name}_dem"] = metrics["t90_y_com"][name]["dem"]
+        return out
     return {
         f"{prefix}model_y_com_L_end": metrics["steady_y_com_L"]["model"],
         f"{prefix}rms_y_com_L": metrics["rms_y_com_L"],
@@ -36,18 +45,24 @@ def prediction_columns(metrics, prefix=""):
 def row(metrics_path, fields_path, fit_path, heldout):
     metrics = read_yaml(metrics_path)  # JSON is YAML
     fields = read_netcdf(fields_path)
-    y_L, y_S = fields["y_com_L"].values, fields["y_com_S"].values
-    out = dict(metrics["scene"])
-    out.update(
-        {
-            "dem_y_com_L_start": float(y_L[0]),
-            "dem_y_com_L_end": metrics["steady_y_com_L"]["dem"],
-            "dem_y_com_L_rise": metrics["steady_y_com_L"]["dem"] - float(y_L[0]),
-            "dem_y_com_S_start": float(y_S[0]),
-            "dem_y_com_S_end": metrics["steady_y_com_S"]["dem"],
-            **prediction_columns(metrics),
-        }
-    )
+    out = {k: v for k, v in metrics["scene"].items() if k != "species"}
+    if "y_com_L" in fields:
+        y_L, y_S = fields["y_com_L"].values, fields["y_com_S"].values
+        out.update(
+            {
+                "dem_y_com_L_start": float(y_L[0]),
+                "dem_y_com_L_end": metrics["steady_y_com_L"]["dem"],
+                "dem_y_com_L_rise": metrics["steady_y_com_L"]["dem"] - float(y_L[0]),
+                "dem_y_com_S_start": float(y_S[0]),
+                "dem_y_com_S_end": metrics["steady_y_com_S"]["dem"],
+            }
+        )
+    else:
+        out["species"] = " ".join(s["name"] for s in metrics["scene"]["species"])
+        for k, name in enumerate(fields["species"].values):
+            out[f"dem_y_com_{name}_start"] = float(fields["y_com"].values[0, k])
+            out[f"dem_y_com_{name}_end"] = metrics["steady_y_com"][str(name)]["dem"]
+    out.update(prediction_columns(metrics))
     out.update(flat(read_yaml(fit_path).get("parameters", {}), "fit"))
     if out["name"] in heldout:
         heldout_metrics, heldout_fit = heldout[out["name"]]

@@ -8,5 +8,5 @@ from pysegregate.io import write_yaml
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821 (the log gets any traceback)
 params, output = snakemake.params, snakemake.output  # noqa: F821
 scene = load_scene(params.scene)
-write_yaml(scene[params.section] if params.section else scene, output.scene)
+write_yaml((getattr(scene, params.section) if params.section else scene).to_dict(), output.scene)
 print(f"wrote {output.scene}", file=sys.stderr)

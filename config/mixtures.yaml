@@ -1,0 +1,77 @@
+# Reference DEM campaign of mixtures of N species, in the reference box (10 d x 10 d x 15 d) with
+# the reference protocol (settled to KE < 1e-6 m g d; the stratified starts tilted from rest, the
+# mixed starts and the small-below-large one with the 0.25 sqrt(g d) ramp that the reference
+# campaign's r = 2 mixed and SNB starts need, since 2 of 3 ternary mixed beds stayed jammed when
+# tilted from rest; a bed that stays jammed ends early and is reported stopped) and 3 seeds each:
+# a ternary size mixture (1 : 1.5 : 2, equal volume fractions) from mixed and from
+# [large, medium, small]; equal sizes of density ratio 2 from mixed and heavy on top; r = 2 with
+# the large grains 3 times as dense (size lifts them, density sinks them), mixed and with the
+# dense large grains on top. Sizes and costs: docs/mixtures.md.
+#   PYTHONPATH=$PWD nohup nice -n 10 snakemake --cores 2 --configfile config/mixtures.yaml \
+#       --keep-going > mixtures.log 2>&1 &
+# `snakemake --cores 1 --configfile config/mixtures.yaml ship_data` packs finished scenes into
+# data/mixtures/ (data_dir below; none shipped yet).
+sweep:
+  - mixtures:
+      - &ternary
+        name: ternary
+        species:
+          - {name: small, diameter: 1.0, density: 1.0, fraction: 0.3333333333333333}
+          - {name: medium, diameter: 1.5, density: 1.0, fraction: 0.3333333333333333}
+          - {name: large, diameter: 2.0, density: 1.0, fraction: 0.3333333333333334}
+    initial: [[large, medium, small]]
+    angles_deg: [25.0]
+    seeds: [1, 2, 3]
+    scene: {dem: {run_time: 1500.0}}
+  - mixtures: [*ternary]
+    initial: [mixed]
+    angles_deg: [25.0]
+    seeds: [1, 2, 3]
+    scene: {dem: {run_time: 1500.0, start: &kick {method: ramp, surface_velocity: 0.25}}}
+  - mixtures:
+      - &density
+        name: density
+        species:
+          - {name: light, diameter: 1.0, density: 1.0, fraction: 0.5}
+          - {name: heavy, diameter: 1.0, density: 2.0, fraction: 0.5}
+    initial: [[light, heavy]]
+    angles_deg: [25.0]
+    seeds: [1, 2, 3]
+    scene: {dem: {run_time: 2000.0}}
+  - mixtures: [*density]
+    initial: [mixed]
+    angles_deg: [25.0]
+    seeds: [1, 2, 3]
+    scene: {dem: {run_time: 2000.0, start: *kick}}
+  - mixtures:
+      - name: opposed
+        species:
+          - {name: small, diameter: 1.0, density: 1.0, fraction: 0.5}
+          - {name: large, diameter: 2.0, density: 3.0, fraction: 0.5}
+    initial: [mixed, [small, large]]
+    angles_deg: [25.0]
+    seeds: [1, 2, 3]
+    scene: {dem: {run_time: 1500.0, start: *kick}}
+
+scene:
+  flow: {height: 15.0}
+  dem:
+    box: {x: 10.0, y: 10.0}
+    contact: {kn: 20000.0}
+    dt: 5.0e-4
+    settle: {max_time: 300.0, ke_threshold: 1.0e-6}
+    start: {method: rest}
+    outcome: {end_when_stopped: true}
+    dump_interval: 5.0
+    checkpoint_interval: 100.0
+    progress_interval: 5.0
+    stress: true
+
+analysis:
+  calibrate: {target: y_com}
+  summary_metric: rms_f_bulk_overall
+
+resources:
+  dem_ranks: 1
+
+data_dir: data/mixtures          # where ship_data packs this campaign's scenes
