@@ -1,5 +1,6 @@
 """Reference DEM fields, one ``<scene-id>.nc`` per scene (installed as package data of pysegregate).
 
-Read them with :mod:`pysegregate.data`; rebuild them from a campaign's ``results/`` with
-``snakemake --configfile config/reference.yaml ship_data``.
+``data/`` holds the current campaign (config/reference.yaml), ``data/v1/`` the first one
+(config/reference-v1.yaml). Read them with :mod:`pysegregate.data`; rebuild them from a campaign's
+``results/`` with ``snakemake --configfile config/reference.yaml ship_data``.
 """

@@ -1,7 +1,10 @@
 """Reference DEM data shipped with the package: the reduced fields of the reference campaign.
 
 The campaign (``config/reference.yaml``) runs the paper's eleven scenes in a 10 d x 10 d x 15 d
-box; each scene's reduced fields (``fields.nc``, seeds averaged with ``<name>_sem``) are packed
+box with the paper's protocol and three seeds each, plus variants that test the protocol; its
+scenes are shipped as they finish. The first campaign (``config/reference-v1.yaml``: a velocity
+ramp at the tilt, looser settling, one seed per stratified start) is shipped complete in
+``data/v1/`` (:func:`campaign_directory`). Each scene's reduced fields (``fields.nc``, seeds averaged with ``<name>_sem``) are packed
 into ``data/<scene-id>.nc``: compressed, stored as float32, with the scene, the LAMMPS version,
 the DEM timings and flow outcome as attributes. ``data/`` installs as the package data of
 ``pysegregate.reference_data``, so :func:`load` works the same from a source tree and from an
@@ -9,7 +12,9 @@ installed wheel. Usage::
 
     import pysegregate.data
     pysegregate.data.available()            # {scene id: short description}
-    ds = pysegregate.data.load("r1.25_fL0.5_lnb_th25")
+    ds = pysegregate.data.load("r2_fL0.5_lnb_th25")
+    v1 = pysegregate.data.campaign_directory("v1")
+    pysegregate.data.load("r1.25_fL0.5_lnb_th25", v1)
     pysegregate.data.steady_state(ds)       # has y_com_L levelled off?
 """
 
@@ -23,23 +28,39 @@ from typing import Sequence
 
 import numpy as np
 import xarray as xr
-import yaml
 
 from pysegregate.io import read_netcdf, write_netcdf
+from pysegregate.scene import Scene, scene_from_text
 
-__all__ = ["available", "load", "path", "pack", "steady_state", "SteadyState", "STEADY_DRIFT_FRACTION"]
+__all__ = ["available", "campaign_directory", "load", "path", "pack", "steady_state", "SteadyState", "STEADY_DRIFT_FRACTION"]
 
 DATA_PACKAGE = "pysegregate.reference_data"
+#: Earlier campaigns shipped beside the current one, by name (sub-folders of data/).
+CAMPAIGNS = ("v1",)
 SUFFIX = ".nc"
 # relative to the total change of y_com_L: the drift between the last two quarters below which a
 # run counts as steady even when its noise is smaller still (see steady_state)
 STEADY_DRIFT_FRACTION = 0.05
 
 
+def campaign_directory(campaign: str | None = None) -> Path:
+    """Return the installed folder of a shipped campaign: the current one (None) or one of ``CAMPAIGNS``.
+
+    Raises
+    ------
+    ValueError
+        If ``campaign`` is not None and not one of ``CAMPAIGNS``.
+    """
+    root = Path(str(importlib.resources.files(DATA_PACKAGE)))
+    if campaign is None:
+        return root
+    if campaign not in CAMPAIGNS:
+        raise ValueError(f"campaign: {campaign!r} is not shipped; choose None (the current one) or one of {list(CAMPAIGNS)}")
+    return root / campaign
+
+
 def _directory(directory: str | Path | None) -> Path:
-    if directory is not None:
-        return Path(directory)
-    return Path(str(importlib.resources.files(DATA_PACKAGE)))
+    return campaign_directory() if directory is None else Path(directory)
 
 
 def available(directory: str | Path | None = None) -> dict[str, str]:
@@ -87,14 +108,12 @@ def load(scene_id: str, directory: str | Path | None = None) -> xr.Dataset:
     return read_netcdf(path(scene_id, directory))
 
 
-def _description(scene: dict, n_seeds: int, t_end: float) -> str:
-    m, dem = scene["mixture"], scene.get("dem", {})
-    box = dem.get("box", {})
-    contact = dem.get("contact", {})
+def _description(scene: Scene, n_seeds: int, t_end: float) -> str:
+    m, dem = scene.mixture, scene.dem
     return (
-        f"r = {m['size_ratio']:g}, f_L = {m['f_large']:g}, {m['initial']} start, {scene['flow']['angle_deg']:g} deg; "
-        f"{box.get('x', 20):g} d x {box.get('y', 20):g} d base, H = {scene['flow'].get('height', 30):g} d, "
-        f"kn = {contact.get('kn', 2e5):g}; {n_seeds} seed{'s' * (n_seeds > 1)}, t = 0 to {t_end:g} sqrt(d/g)"
+        f"r = {m.size_ratio:g}, f_L = {m.f_large:g}, {m.start} start, {scene.flow.angle_deg:g} deg; "
+        f"{dem.box.x:g} d x {dem.box.y:g} d base, H = {scene.flow.height:g} d, "
+        f"kn = {dem.contact.kn:g}; {n_seeds} seed{'s' * (n_seeds > 1)}, t = 0 to {t_end:g} sqrt(d/g)"
     )
 
 
@@ -118,7 +137,7 @@ def pack(fields: str | Path, dem_dirs: Sequence[str | Path], output: str | Path)
     """
     ds = read_netcdf(fields)
     metas = [json.loads((Path(d) / "metadata.json").read_text()) for d in dem_dirs]
-    scene = yaml.safe_load(ds.attrs["scene"])
+    scene = scene_from_text(ds.attrs["scene"])
     for name, var in ds.data_vars.items():
         if np.issubdtype(var.dtype, np.floating):
             ds[name] = var.astype(np.float32)

@@ -101,9 +101,18 @@ def test_the_shipped_folder_is_package_data():
     # the package's data folder is data/ of the source tree (a symbolic link, like the schemas)
     from pathlib import Path
 
-    assert data._directory(None).resolve() == (Path(__file__).resolve().parents[1] / "data").resolve()
-    for sid, description in data.available().items():
-        assert description.startswith("r = ") and data.path(sid).suffix == ".nc"
+    root = Path(__file__).resolve().parents[1] / "data"
+    assert data._directory(None).resolve() == root.resolve()
+    assert data.campaign_directory("v1").resolve() == (root / "v1").resolve()
+    for folder in (None, data.campaign_directory("v1")):
+        for sid, description in data.available(folder).items():
+            assert description.startswith("r = ") and data.path(sid, folder).suffix == ".nc"
+    assert len(data.available(data.campaign_directory("v1"))) == 11
+
+
+def test_an_unknown_campaign_is_refused_naming_the_shipped_ones():
+    with pytest.raises(ValueError, match=r"campaign: 'v0' is not shipped; choose None \(the current one\) or one of \['v1'\]"):
+        data.campaign_directory("v0")
 
 
 # ---------------------------------------------------------------------------- steady state

@@ -1,13 +1,17 @@
-"""Physics of the shipped reference DEM data (data/, config/reference.yaml), scene by scene.
+"""Physics of the shipped reference DEM data (data/, data/v1/), scene by scene.
 
-The campaign is complete: every scene of the config is shipped, and a missing file is a failure.
+Two campaigns are shipped: the first (config/reference-v1.yaml, data/v1/) is complete, and a
+missing file is a failure; the current one (config/reference.yaml, data/) ships its scenes as they
+finish, and every shipped file must be a scene of its config, listed in docs/reference-data.md.
 Every scene must be steady (pysegregate.data.steady_state),
 segregated the right way, with a bulk solids fraction and an effective friction that a steady
-chute flow at 25 degrees must have; the three starts of a size ratio must reach the same steady
-state within the seed-to-seed noise measured on the mixed start's seeds.
+chute flow at 25 degrees must have; the three starts of a size ratio, where all three are
+shipped, must reach the same steady state within the seed-to-seed noise measured on the mixed
+start's seeds.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,8 +24,14 @@ from pysegregate.sweep import build_scenes
 
 from test_workflow import read_config, valid
 
-SCENES = list(build_scenes(valid(read_config("reference.yaml"))))
-RATIOS = sorted({sid.split("_")[0] for sid in SCENES})
+#: config file -> shipped folder of each campaign
+CAMPAIGNS = {"reference.yaml": data.campaign_directory(), "reference-v1.yaml": data.campaign_directory("v1")}
+SCENES = {config: list(build_scenes(valid(read_config(config)))) for config in CAMPAIGNS}
+SHIPPED = [(folder, sid) for folder in CAMPAIGNS.values() for sid in data.available(folder)]
+SHIPPED_IDS = [f"{folder.name}/{sid}" for folder, sid in SHIPPED]
+COMPLETE_STARTS = [(folder, ratio) for folder in CAMPAIGNS.values()
+                   for ratio in sorted({sid.split("_")[0] for sid in data.available(folder)})
+                   if all(f"{ratio}_fL0.5_{start}_th25" in data.available(folder) for start in ("lnb", "snb", "mixed"))]
 TAN_THETA = math.tan(math.radians(25.0))
 # bulk solids fraction of a dense flow of frictional spheres at 25 deg, I ~ 0.1 to 0.4: 0.55 to
 # 0.60 for stiff grains (GDR MiDi 2004, Eur. Phys. J. E 14, 341; Jop et al. 2006); soft contacts
@@ -31,36 +41,47 @@ PHI_RANGE = (0.54, 0.62)
 # the periodic box); what is left is the bin-level error of the per-grain stress (a grain's
 # stress is put in the bin of its centre) and the noise of the last quarter: 0.03 is 6 %
 MU_TOLERANCE = 0.03
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "reference-data.md"
 
 
-def test_every_scene_of_the_campaign_is_shipped():
-    assert sorted(data.available()) == sorted(SCENES)
+def test_every_scene_of_the_first_campaign_is_shipped():
+    assert sorted(data.available(CAMPAIGNS["reference-v1.yaml"])) == sorted(SCENES["reference-v1.yaml"])
+
+
+def test_every_shipped_scene_of_the_current_campaign_is_one_of_its_scenes_and_documented():
+    shipped = data.available(CAMPAIGNS["reference.yaml"])
+    assert set(shipped) <= set(SCENES["reference.yaml"])
+    docs = DOCS.read_text()
+    for sid in shipped:
+        assert f"`{sid}`" in docs, f"docs/reference-data.md does not list the shipped scene {sid}"
+        n_seeds = int(data.load(sid).attrs["n_seeds"])
+        assert n_seeds >= 3, f"{sid}: the current campaign runs 3 seeds per scene, the file has {n_seeds}"
 
 
 def last_quarter(ds):
     return ds.isel(time=slice(3 * ds.sizes["time"] // 4, None))
 
 
-@pytest.mark.parametrize("sid", SCENES)
-def test_each_scene_ran_until_steady(sid):
-    state = data.steady_state(data.load(sid))
+@pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
+def test_each_scene_ran_until_steady(folder, sid):
+    state = data.steady_state(data.load(sid, folder))
     assert state.flowing, f"{sid}: the flow did not keep flowing"
     assert state.levelled, (f"{sid}: y_com_L still drifts by {state.drift:.3f} d between the last two quarters "
                             f"(2 sem = {2 * state.drift_sem:.3f} d, 5 % of the change = {0.05 * abs(state.total_change):.3f} d)")
 
 
-@pytest.mark.parametrize("sid", SCENES)
-def test_large_grains_end_above_small_ones(sid):
-    end = last_quarter(data.load(sid))
+@pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
+def test_large_grains_end_above_small_ones(folder, sid):
+    end = last_quarter(data.load(sid, folder))
     gap = end["y_com_L"] - end["y_com_S"]
     # every frame of the last quarter, not only the mean
     assert float(gap.min()) > 0.0
     assert float(gap.mean()) > 10 * float(gap.std()) / math.sqrt(gap.size)
 
 
-@pytest.mark.parametrize("sid", SCENES)
-def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(sid):
-    ds = data.load(sid)
+@pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
+def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(folder, sid):
+    ds = data.load(sid, folder)
     end = last_quarter(ds)
     bulk = bulk_mask(ds, Window())
     phi = float(end["phi"].values[:, bulk].mean())
@@ -77,10 +98,10 @@ def steady_value(ds):
     return float(np.mean(blocks)), float(np.std(blocks, ddof=1) / math.sqrt(5))
 
 
-@pytest.mark.parametrize("ratio", RATIOS)
-def test_the_three_starts_reach_the_same_steady_state_within_the_seed_noise(ratio):
+@pytest.mark.parametrize(("folder", "ratio"), COMPLETE_STARTS, ids=[f"{f.name}/{r}" for f, r in COMPLETE_STARTS])
+def test_the_three_starts_reach_the_same_steady_state_within_the_seed_noise(folder, ratio):
     ids = {start: f"{ratio}_fL0.5_{start}_th25" for start in ("lnb", "snb", "mixed")}
-    runs = {start: data.load(sid) for start, sid in ids.items()}
+    runs = {start: data.load(sid, folder) for start, sid in ids.items()}
     mixed = runs["mixed"]
     n_seeds = int(mixed.attrs["n_seeds"])
     assert n_seeds >= 3 and "y_com_L_sem" in mixed
@@ -96,3 +117,12 @@ def test_the_three_starts_reach_the_same_steady_state_within_the_seed_noise(rati
     # and the steady state is the same scene: the scene attributes agree apart from the start
     scenes = [yaml.safe_load(ds.attrs["scene"]) for ds in runs.values()]
     assert len({s["dem"]["box"]["x"] for s in scenes}) == 1 and len({s["flow"]["height"] for s in scenes}) == 1
+
+
+@pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
+def test_shipped_coordinates_carry_no_fill_value(folder, sid):
+    import netCDF4
+
+    with netCDF4.Dataset(data.path(sid, folder)) as raw:
+        for name in ("time", "y"):
+            assert not hasattr(raw[name], "_FillValue"), f"{sid}: coordinate {name} has a _FillValue"
