@@ -5,7 +5,7 @@ cells (wall cells included) against the exact cell averages
 (:func:`pysegregate.continuum.exact.cole_hopf_cell_averages`, 600 modes) at t = 0.05 ... 5 (the
 last two outputs are the steady state), with the cell where it occurs. Run:
 
-    python benchmarks/accuracy_cole_hopf.py [--pe 60 100] [--cells 100 200 400] [--rtol 1e-8]
+    python benchmarks/accuracy_cole_hopf.py [--pe 60 100] [--cells 100 200 400] [--rtol 1e-8] [--quick]
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from _common import add_quick
 
 from pysegregate import solve
 from pysegregate.continuum.exact import cole_hopf_cell_averages
@@ -40,12 +41,16 @@ def errors(pe: float, cells: int, rtol: float, backend: str):
 
 
 def main() -> None:
+    """Print the errors of every Peclet number and grid."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--pe", type=float, nargs="+", default=[60.0, 100.0])
     parser.add_argument("--cells", type=int, nargs="+", default=[100, 200, 400])
     parser.add_argument("--rtol", type=float, default=1e-8)
     parser.add_argument("--backend", default="auto")
+    add_quick(parser, "Pe = 20 on 50 and 100 cells")
     args = parser.parse_args()
+    if args.quick:
+        args.pe, args.cells, args.rtol = [20.0], [50, 100], 1e-6
     for pe in args.pe:
         previous = None
         for cells in args.cells:

@@ -7,7 +7,7 @@ change and one after), and the medians are reported. On a shared machine the CPU
 fairer number (the wall time includes waiting for a core); ``python -c pass`` is the floor. The validate command checks ``--scene`` (default: a paper scene written to a
 temporary file) for every stage.
 
-    python benchmarks/bench_cli_startup.py [--repeats 9] [--tree /path/to/old --tree /path/to/new]
+    python benchmarks/bench_cli_startup.py [--repeats 9] [--tree /path/to/old --tree /path/to/new] [--quick]
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from _common import add_quick
 
 SCENE = "mixture: {size_ratio: 1.5, f_large: 0.5, initial: lnb}\n"
 
@@ -38,11 +40,15 @@ def run_once(tree: str, args: list[str]) -> tuple[float, float]:
 
 
 def main() -> None:
+    """Time every command in every tree; print the medians."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--tree", action="append", help="source tree on PYTHONPATH (repeatable; default: this one)")
     parser.add_argument("--scene", help="scene file for validate (default: a paper scene)")
+    add_quick(parser, "one repeat")
     args = parser.parse_args()
+    if args.quick:
+        args.repeats = 1
     trees = args.tree or [str(Path(__file__).resolve().parents[1])]
     with tempfile.TemporaryDirectory() as tmp:
         scene = args.scene or str(Path(tmp) / "scene.yaml")

@@ -18,7 +18,7 @@ With ``--against FILE`` (another version of ``pysegregate/continuum/fast.py``, f
 version's fast path interleaved with this one on the same scene (both must take the same steps)
 and prints the CPU medians and their ratio: the check that a change of the kernels costs no speed.
 
-    python benchmarks/bench_continuum.py [--repeats 7] [--cells 200] [--pe 20] [--against FILE]
+    python benchmarks/bench_continuum.py [--repeats 7] [--cells 200] [--pe 20] [--against FILE] [--quick]
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -37,34 +36,33 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.integrate import solve_ivp
 
+from _common import add_quick, base_scene, cpu_median
+
 from pysegregate.continuum.exact import cole_hopf
 from pysegregate.continuum.fast import fast_model, integrate_fast
 from pysegregate.continuum.initial import initial_profile
 from pysegregate.continuum.model import Model
-from pysegregate.continuum.solve import build_system, output_times
+from pysegregate.continuum.output import output_times
+from pysegregate.continuum.runners import build_system
 from pysegregate.continuum.timestep import integrate
-from pysegregate.scene import validate_scene
+from pysegregate.scene import Scene, load_scene
 
 TOLERANCES = [(1e-3, 1e-5), (1e-4, 1e-6), (1e-5, 1e-7)]
 
 
-def scene(cells: int, pe: float) -> dict:
+def scene(cells: int, pe: float) -> Scene:
     """The benchmark scene: constant closures, LNB start, H = 30 d, q = 0.01 sqrt(g d)."""
     height, q = 30.0, 0.01
-    return validate_scene({
-        "mixture": {"size_ratio": 1.5, "f_large": 0.5, "initial": "lnb"},
-        "flow": {"height": height},
-        "segregation": {"model": "constant", "q": q},
-        "diffusion": {"model": "constant", "D": q * height / pe},
-        "continuum": {"cells": cells, "t_end": 3.0 * height / q, "n_out": 11},
-    })
+    return load_scene(base_scene(segregation={"model": "constant", "q": q},
+                                 diffusion={"model": "constant", "D": q * height / pe},
+                                 continuum={"cells": cells, "t_end": 3.0 * height / q, "n_out": 11}))
 
 
-def exact_profiles(grid, times, sc) -> np.ndarray:
-    q, diff, height = sc["segregation"]["q"], sc["diffusion"]["D"], grid.height
+def exact_profiles(grid, times, sc: Scene) -> np.ndarray:
+    """The Cole-Hopf solution at the cell centres at ``times[1:]``."""
+    q, diff, height = sc.segregation.q, sc.diffusion.D, grid.height
     return np.array([
-        cole_hopf(grid.centres / height, t, q * height / diff, diff / height**2,
-                  sc["mixture"]["f_large"], "lnb", modes=800)
+        cole_hopf(grid.centres / height, t, q * height / diff, diff / height**2, sc.mixture.f_large, "lnb", modes=800)
         for t in times[1:]
     ])
 
@@ -85,19 +83,8 @@ def first_call(cells: int, pe: float) -> None:
     sc = scene(cells, pe)
     continuum = Model.from_scene(sc)
     grid, system = continuum.grid, build_system(continuum)
-    integrate_fast(fast_model(system), initial_profile(grid, "lnb", sc["mixture"]["f_large"]),
-                   output_times(sc["continuum"]), 1e-4, 1e-6)
-
-
-def cpu_median(funcs: dict, repeats: int) -> dict:
-    """Median CPU seconds of each function, repeats interleaved (in alternating order)."""
-    samples = {name: [] for name in funcs}
-    for repeat in range(repeats):
-        for name in list(funcs)[:: 1 if repeat % 2 == 0 else -1]:
-            start = time.process_time()
-            funcs[name]()
-            samples[name].append(time.process_time() - start)
-    return {name: statistics.median(values) for name, values in samples.items()}
+    integrate_fast(fast_model(system), initial_profile(grid, "lnb", sc.mixture.f_large),
+                   output_times(sc.continuum), 1e-4, 1e-6)
 
 
 def load_fast(path: str):
@@ -129,14 +116,20 @@ def compare_fast_paths(path: str, model, f0, times, repeats: int) -> None:
 
 
 def main() -> None:
+    """The speed and error table of both paths and of BDF at every tolerance."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--cells", type=int, default=200)
     parser.add_argument("--pe", type=float, default=20.0)
     parser.add_argument("--against", metavar="FILE", help="another fast.py to time against this one")
+    add_quick(parser, "40 cells, one repeat, no cold compile")
     args = parser.parse_args()
+    if args.quick:
+        args.cells, args.repeats = 40, 1
+    cold = float("nan")
     if not args.against:
-        cold = cold_compile_seconds(args.cells, args.pe)
+        if not args.quick:
+            cold = cold_compile_seconds(args.cells, args.pe)
         start = time.perf_counter()
         first_call(args.cells, args.pe)
         warm = time.perf_counter() - start
@@ -144,8 +137,8 @@ def main() -> None:
     continuum = Model.from_scene(sc)
     grid, system = continuum.grid, build_system(continuum)
     model = fast_model(system)
-    f0 = initial_profile(grid, "lnb", sc["mixture"]["f_large"])
-    times = output_times(sc["continuum"])
+    f0 = initial_profile(grid, "lnb", sc.mixture.f_large)
+    times = output_times(sc.continuum)
     if args.against:
         compare_fast_paths(args.against, model, f0, times, args.repeats)
         return

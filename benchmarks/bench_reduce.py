@@ -10,8 +10,7 @@ then reports the median over repeats of
 and the peak resident memory of a fresh process reducing 100 and 1000 frames (it must be flat).
 
 Speeds are frames per CPU second (robust on a shared machine). Run:
-``python benchmarks/bench_reduce.py`` (about 5 minutes on one idle core; ``--quick`` for a
-smaller run).
+``python benchmarks/bench_reduce.py`` (about 5 minutes on one idle core; ``--quick``: seconds).
 """
 
 from __future__ import annotations
@@ -26,6 +25,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from _common import add_quick
 
 from pysegregate.reduce import ChuteDumpReader, ChuteProfiles, write_dump
 from pysegregate.reduce.binning import STRESS_COLUMNS
@@ -62,8 +63,8 @@ def plain(path: Path, columns) -> int:
 def reduction(path: Path):
     reader = ChuteDumpReader(str(path), additional_columns=EXTRA, dt=DT)
     edges = np.arange(0.0, HEIGHT + 1.0, 1.0)
-    large = reader.ts.data["radius"] > 0.6  # the reader stands at frame 0
-    analysis = ChuteProfiles(reader, edges, large, 0.0, 0, DT, stress=True).run()
+    species = (reader.ts.data["radius"] > 0.6).astype(int)  # the reader stands at frame 0
+    analysis = ChuteProfiles(reader, edges, species, [1.0, 1.0], 0.0, 0, DT, stress=True).run()
     reader.close()
     return analysis
 
@@ -87,12 +88,13 @@ def peak_memory(path: Path) -> float:
 
 
 def main() -> None:
+    """Speeds of reading and reducing, and the peak memory."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--atoms", type=int, default=8000)
     parser.add_argument("--frames", type=int, default=100, help="frames of the speed test")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--memory-frames", type=int, nargs="+", default=[100, 1000])
-    parser.add_argument("--quick", action="store_true", help="20 frames, memory for 20 and 200")
+    add_quick(parser, "1000 grains, 10 frames, memory for 10 and 50")
     parser.add_argument("--memory-of", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.memory_of:
@@ -100,7 +102,7 @@ def main() -> None:
         print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
         return
     if args.quick:
-        args.frames, args.memory_frames = 20, [20, 200]
+        args.atoms, args.frames, args.repeat, args.memory_frames = 1000, 10, 1, [10, 50]
     with tempfile.TemporaryDirectory() as tmp:
         path = write_synthetic(Path(tmp) / "speed.dump", args.atoms, args.frames)
         fps = frames_per_second({"plain": lambda: plain(path, None), "columns": lambda: plain(path, EXTRA),

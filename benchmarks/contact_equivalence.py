@@ -13,7 +13,7 @@ each model's mean over the seeds and the seed-to-seed standard deviation; the mo
 difference of the means is within the noise (the standard error of that difference,
 sqrt(s_a^2 + s_b^2) / sqrt(n)). Fields come from the reduction stage (``pysegregate.reduce``).
 
-    nice -n 5 python benchmarks/contact_equivalence.py --workdir /tmp/contact-eq
+    nice -n 5 python benchmarks/contact_equivalence.py --workdir /tmp/contact-eq [--quick]
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from _common import add_quick
 
 from pysegregate.dem import run_dem
 from pysegregate.reduce import reduce_run
@@ -39,14 +41,20 @@ SYSTEMS = {
     "mono": {"mixture": {"size_ratio": 1.0, "f_large": 0.5, "initial": "mixed"}, "run_time": 150.0, "stress": True},
     "r2": {"mixture": {"size_ratio": 2.0, "f_large": 0.5, "initial": "lnb"}, "run_time": 300.0, "stress": False},
 }
+#: ``--quick``: soft contacts, a thin layer and short runs (seconds; the statistics mean nothing).
+QUICK = {"layer_height": 6.0, "contact": {"kn": 5.0e3}, "dt": 1.5e-3, "run_time": {"mono": 12.0, "r2": 24.0}}
 #: Bulk of the layer as fractions of the free-surface height, for phi, mu and I.
 BULK = (0.2, 0.8)
 
 
-def scene(system: str, model: str, seed: int) -> dict:
+def scene(system: str, model: str, seed: int, quick: bool = False) -> dict:
+    """The dict form of one run: system, contact model, seed."""
     spec = SYSTEMS[system]
     dem = {**DEM, "contact": {**DEM["contact"], "model": model}, "seed": seed,
            "run_time": spec["run_time"], "stress": spec["stress"]}
+    if quick:
+        dem.update(layer_height=QUICK["layer_height"], contact={**dem["contact"], **QUICK["contact"]}, dt=QUICK["dt"],
+                   run_time=QUICK["run_time"][system])
     return {"mixture": spec["mixture"], "flow": {"angle_deg": 25.0}, "dem": dem}
 
 
@@ -62,14 +70,15 @@ def segregation(ds) -> tuple[np.ndarray, np.ndarray]:
     return ds.time.values, (ds.y_com_L - ds.y_com_S).values
 
 
-def run_all(workdir: Path, seeds: list[int]) -> dict:
+def run_all(workdir: Path, seeds: list[int], quick: bool = False) -> dict:
+    """Run (or read) every system, model and seed; their statistics."""
     results = {}
     for seed in seeds:  # interleaved: both models of a seed run next to each other in time
         for system in SYSTEMS:
             for model in MODELS:
                 outdir = workdir / f"{system}-{model}-seed{seed}"
                 started = time.process_time()
-                meta = run_dem(scene(system, model, seed), outdir)
+                meta = run_dem(scene(system, model, seed, quick), outdir)
                 ds = reduce_run(outdir)
                 entry = {"atom_steps_per_second": meta["timings"]["atom_steps_per_second"],
                          "wall_seconds": meta["timings"]["wall_seconds"]}
@@ -85,6 +94,7 @@ def run_all(workdir: Path, seeds: list[int]) -> dict:
 
 
 def report(results: dict, seeds: list[int]) -> None:
+    """Print the comparison of the two models' statistics."""
     n = len(seeds)
     print(f"\nmonodisperse 25 deg layer, bulk {BULK[0]}-{BULK[1]} h, second half of the run; mean (seed std) over {n} seeds")
     for name in ("phi", "mu", "inertial_number"):
@@ -114,12 +124,16 @@ def report(results: dict, seeds: list[int]) -> None:
 
 
 def main() -> None:
+    """Run every system with both models and every seed; print the comparison."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/pysegregate-contact-equivalence"))
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    add_quick(parser, "two seeds of thin, soft, short runs")
     args = parser.parse_args()
+    if args.quick:
+        args.seeds = [1, 2]
     args.workdir.mkdir(parents=True, exist_ok=True)
-    results = run_all(args.workdir, args.seeds)
+    results = run_all(args.workdir, args.seeds, args.quick)
     (args.workdir / "results.json").write_text(json.dumps(results))
     report(results, args.seeds)
 

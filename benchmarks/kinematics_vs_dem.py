@@ -15,34 +15,34 @@ compare``):
 * ``dem``: the DEM's own measured shear rate and shear stress (``momentum: dem``), and
   ``dem+dilation`` (``dilation: true``) with ``--dilation``.
 
-Own-scene rows fit and compare on the same file. With ``--held-out``, files of the same size ratio
-and angle are paired: the parameters fitted on one start predict the other (the DEM kinematics
-are then those of the predicted scene, the closure parameters those of the other).
+Each row fits and compares on the same file (held-out predictions: ``benchmarks/verdict.py``).
 
 Usage::
 
-    nice -n 5 python benchmarks/kinematics_vs_dem.py results/*/fields.nc --mixture --dilation --held-out \
+    nice -n 5 python benchmarks/kinematics_vs_dem.py results/*/fields.nc --mixture --dilation \
         [--target y_com] --figures out/ --json rows.json
+    python benchmarks/kinematics_vs_dem.py --quick        # seconds: one shipped scene, 20 cells
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import add_quick
 
-from pysegregate import solve
+from pysegregate import data, load_scene, solve
 from pysegregate.analysis import apply_fit, calibrate, compare, model_scene
 from pysegregate.analysis.calibration import DEFAULT_TARGET
-from pysegregate.analysis.fields import Window, kinematic_fields
+from pysegregate.analysis.fields import Window, dataset_scene, kinematic_fields
 from pysegregate.analysis.metrics import compare_kinematics
 from pysegregate.analysis.plots import kinematics_figure, save_figure
-from pysegregate.continuum.mixture_rheology import fit_mixture_rheology
+from pysegregate.analysis.rheology import fit_mixture_rheology
 from pysegregate.io import read_netcdf
+from pysegregate.scene import Scene
 
 
 def kinematics_cases(path: Path, dilation: bool, mixture: dict | None) -> dict[str, dict]:
@@ -57,13 +57,12 @@ def kinematics_cases(path: Path, dilation: bool, mixture: dict | None) -> dict[s
     return cases
 
 
-def scene_for(fields, momentum: dict, rheology: dict | None, cells: int) -> dict:
-    """The model scene of a fields file with the given kinematics."""
-    scene = model_scene(fields, {"continuum": {"cells": cells}})
-    scene["momentum"] = copy.deepcopy(momentum)
+def scene_for(fields, momentum: dict, rheology: dict | None, cells: int) -> Scene:
+    """The model scene of a fields file with the given kinematics (and rheology)."""
+    raw = {**dataset_scene(fields).to_dict(), "momentum": momentum, "continuum": {"cells": cells}}
     if rheology is not None:
-        scene["rheology"] = copy.deepcopy(rheology)
-    return scene
+        raw["rheology"] = rheology
+    return model_scene(fields, load_scene(raw))
 
 
 START = 300.0
@@ -97,23 +96,28 @@ def mixture_rheologies(data: dict) -> dict[float, dict]:
     """The mixture rheology measured per size ratio (all files of that ratio pooled)."""
     groups: dict[float, list] = {}
     for fields in data.values():
-        groups.setdefault(model_scene(fields)["mixture"]["size_ratio"], []).append(fields)
+        groups.setdefault(dataset_scene(fields).mixture.size_ratio, []).append(fields)
     out = {}
     for ratio, group in groups.items():
-        fit = fit_mixture_rheology(group, model_scene(group[0])["rheology"])
+        fit = fit_mixture_rheology(group, dataset_scene(group[0]).rheology)
         print(f"mixture rheology r = {ratio:g}: {json.dumps(fit)}", flush=True)
         out[ratio] = fit["rheology"]
     return out
 
 
+def _name(path: Path) -> str:
+    """The scene of a fields file: its folder for results/<scene>/fields.nc, else its stem."""
+    return path.parent.name if path.name == "fields.nc" else path.stem
+
+
 def study(paths: list[Path], args) -> list[dict]:
     """Fit and compare every kinematics on every file (and held out, if asked)."""
-    data = {p: read_netcdf(p) for p in paths}
-    mixtures = mixture_rheologies(data) if args.mixture else {}
-    rows, fits = [], {}
-    for path, fields in data.items():
+    files = {p: read_netcdf(p).isel(time=slice(None, args.frames)) for p in paths}
+    mixtures = mixture_rheologies(files) if args.mixture else {}
+    rows = []
+    for path, fields in files.items():
         predictions = {}
-        mixture = mixtures.get(model_scene(fields)["mixture"]["size_ratio"])
+        mixture = mixtures.get(dataset_scene(fields).mixture.size_ratio)
         for label, (momentum, rheology) in kinematics_cases(path, args.dilation, mixture).items():
             scene = scene_for(fields, momentum, rheology, args.cells)
             start = time.perf_counter()
@@ -121,36 +125,17 @@ def study(paths: list[Path], args) -> list[dict]:
                 fit = calibrate([fields], scene, target=args.target,
                                 rheology_from_dem=rheology is None and momentum["model"] != "dem")
             except ValueError as err:  # e.g. IdentifiabilityError: a result, not a crash
-                rows.append({"fields": path.parent.name, "kinematics": label, "fit_on": "own", "error": str(err)})
+                rows.append({"fields": _name(path), "kinematics": label, "fit_on": "own", "error": str(err)})
                 continue
-            fits[path, label] = fit.to_dict()
             predictions[label] = solve(apply_fit(scene, fit.to_dict()))
-            row = {"fields": path.parent.name, "kinematics": label, "fit_on": "own",
+            row = {"fields": _name(path), "kinematics": label, "fit_on": "own",
                    **{n.split(".")[1]: float(v) for n, v in zip(fit.names, fit.values)},
                    **metrics_row(fields, predictions[label]), "seconds": time.perf_counter() - start}
             rows.append(row)
             print(json.dumps(row), flush=True)
         if args.figures is not None:
             args.figures.mkdir(parents=True, exist_ok=True)
-            save_figure(kinematics_figure(fields, predictions), args.figures / f"{path.parent.name}_kinematics")
-    if args.held_out:
-        for target_path, fields in data.items():
-            ts = model_scene(fields)
-            for source_path in data:
-                ss = model_scene(data[source_path])
-                if source_path == target_path or ss["mixture"]["size_ratio"] != ts["mixture"]["size_ratio"] \
-                        or ss["flow"]["angle_deg"] != ts["flow"]["angle_deg"]:
-                    continue
-                mixture = mixtures.get(ts["mixture"]["size_ratio"])
-                for label, (momentum, rheology) in kinematics_cases(target_path, args.dilation, mixture).items():
-                    if (source_path, label) not in fits:
-                        continue
-                    scene = scene_for(fields, momentum, rheology, args.cells)
-                    prediction = solve(apply_fit(scene, fits[source_path, label]))
-                    row = {"fields": target_path.parent.name, "kinematics": label, "fit_on": source_path.parent.name,
-                           **metrics_row(fields, prediction)}
-                    rows.append(row)
-                    print(json.dumps(row), flush=True)
+            save_figure(kinematics_figure(fields, predictions), args.figures / f"{_name(path)}_kinematics")
     return rows
 
 
@@ -195,18 +180,25 @@ def summary(rows: list[dict]) -> str:
 
 
 def main() -> None:
+    """Fit every kinematics on every file; print the tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("fields", nargs="+", type=Path, help="reduced DEM fields files (with stresses)")
+    parser.add_argument("fields", nargs="*", type=Path, help="reduced DEM fields files (with stresses)")
     parser.add_argument("--cells", type=int, default=50, help="continuum cells (default 50)")
     parser.add_argument("--target", choices=("f_L", "y_com", "both"), default=DEFAULT_TARGET,
                         help=f"calibration target (default {DEFAULT_TARGET}, the package's)")
-    parser.add_argument("--held-out", action="store_true", help="also predict each start with the other start's fit")
     parser.add_argument("--dilation", action="store_true", help="also run the dem kinematics with dilation")
     parser.add_argument("--mixture", action="store_true", help="also the quasi-steady and transient flows of the measured mixture rheology")
     parser.add_argument("--figures", type=Path, help="folder for one kinematics figure per scene")
     parser.add_argument("--json", type=Path, help="write the rows to this JSON file")
     parser.add_argument("--from-json", type=Path, help="only print the tables of rows written by --json")
+    parser.add_argument("--frames", type=int, help="use only the first FRAMES frames of each file")
+    add_quick(parser, "the first 30 frames of the first scene of the first shipped campaign (data/v1), 20 cells")
     args = parser.parse_args()
+    if args.quick:
+        v1 = data.campaign_directory("v1")
+        args.fields, args.cells, args.frames = [data.path(next(iter(data.available(v1))), v1)], 20, 30
+    if not args.fields and not args.from_json:
+        parser.error("give reduced DEM fields files (or --quick, or --from-json)")
     rows = json.loads(args.from_json.read_text()) if args.from_json else study(args.fields, args)
     if not args.from_json:
         print(f"\ntarget: {args.target}, cells: {args.cells}\n")

@@ -1,31 +1,35 @@
-"""The paper's verdict on the reference DEM data: does the model agree at r = 1.25 and fail at 1.5, 2?
+"""The paper's verdict on the reference DEM data, one protocol: held-out predictions against the seed noise.
 
-For every scene (default: every shipped reference file, :func:`pysegregate.data.available`) and
-for both momentum models (quasi-steady, as in the paper, and the transient momentum balance), the
-closures (alpha0, b; I0 from the DEM's inertial number) are calibrated twice:
+Every scene (default: the untagged scenes of the shipped reference data, ``pysegregate.data``) is
+predicted by a model calibrated jointly on the OTHER scenes of its size ratio (``calibrate`` on
+y_com by default; I0 matched to the DEM's inertial number), for each kinematics:
 
-* own-scene fit: on the scene's own DEM fields (a fit quality);
-* held-out prediction: jointly on the OTHER scenes of its size ratio, then solved on this scene's
-  layer and times (a prediction; none for a scene alone at its size ratio);
+* ``quasi_steady``: the paper's model, the steady mu(I) flow at every instant;
+* ``transient``: the 1-D momentum balance from rest, coupled both ways;
+* ``dem``: an ORACLE, not a prediction: the closures are fitted under the DEM's own measured
+  kinematics of each training scene, and the predicted scene is driven by its own measured
+  kinematics; it tells whether the flow explains the misfit (the paper's claim);
 
-and each is compared with the DEM (``pysegregate.analysis.compare``): RMS of y_com_L and y_com_S
-over time, t90 ratio (model / DEM), steady-state difference of y_com_L. The scene's steady-state
-check (:func:`pysegregate.data.steady_state`) is reported beside it.
+and by the ``literature`` row: no fit at all, the paper's structure (particle force with k = r,
+shear-rate diffusion) with constants from the literature, since the paper's own values could not
+be read: alpha0(r) of Jing et al. (2021, the package's size-ratio form), c = 3 (Stokes), b = 0.042
+(Utter & Behringer 2004); only I0 is matched to the DEM's inertial number, as in every fit.
 
-Agreement (the criterion of this script): the held-out prediction's RMS of y_com_L is at most
-``AGREE_RMS`` (10 %) of the DEM's steady separation y_com_L - y_com_S, and its t90 ratio lies
-within ``AGREE_T90`` (2/3 to 3/2). The paper's result holds when every start at r = 1.25 agrees
-and no size ratio above it does.
+Each prediction is compared with the DEM (``pysegregate.analysis.compare``: RMS over time of
+y_com_L). Beside it: the DEM's steady separation Delta = y_com_L - y_com_S (mean of the last 10 %)
+and its noise floor, the seed-to-seed RMS of y_com_L (sigma_seed: the RMS over time of the
+standard deviation across seeds, sem sqrt(n)). A scene FAILS when its held-out RMS exceeds both
+``FAIL_FRACTION`` (10 %) of Delta and ``NOISE_MULTIPLE`` (3) sigma_seed: a miss larger than the
+criterion of the paper's figures and than the DEM's own run-to-run scatter.
 
-Figures (the paper's Figures 1-4, DEM symbols, both models as lines, own-scene fits):
-``fig1_*`` r = 1.25 LNB f_L = 0.5 (profiles and y_com), ``fig2_*`` r = 1.25 LNB at f_L = 0.25 and
-0.75, ``fig3_*`` r = 1.25 mixed and SNB, ``fig4_*`` r = 1.5 and 2 LNB; each drawn when its scene
-is there.
+Outputs in ``--output``: ``verdict.csv`` (every row), ``verdict.md`` (the table), and with
+``--figures`` one y_com figure per scene (DEM seed band, the predictions of each kinematics).
 
-Usage::
-
-    python benchmarks/verdict.py -o verdict/                      # the shipped reference data
-    python benchmarks/verdict.py results/*/fields.nc -o verdict/  # any reduced fields
+    python benchmarks/verdict.py -o verdict/                        # the shipped reference data
+    python benchmarks/verdict.py --campaign v1 -o verdict-v1/       # the first campaign (data/v1)
+    python benchmarks/verdict.py results/*/fields.nc -o verdict/    # other fields files
+    python benchmarks/verdict.py --closures particle_force linear_shear asymmetric --targets y_com f_L -o out/
+    python benchmarks/verdict.py --quick -o /tmp/verdict            # seconds
 """
 
 from __future__ import annotations
@@ -36,137 +40,160 @@ import math
 import time
 from pathlib import Path
 
-from pysegregate import data, solve
-from pysegregate.analysis import Window, apply_fit, calibrate, com_figure, compare, model_scene, profile_figure, save_figure
-from pysegregate.analysis.fields import scene_of
+import numpy as np
+from _common import add_quick
+
+from pysegregate import data, load_scene, solve
+from pysegregate.analysis import Window, calibrate, com_figure, compare, model_scene, save_figure
+from pysegregate.analysis.calibration import IdentifiabilityError, dem_inertial_number, oracle_kinematics
+from pysegregate.analysis.calibration.problem import rheology_matching
+from pysegregate.analysis.fields import dataset_scene
 from pysegregate.io import atomic_path, read_netcdf
+from pysegregate.sweep import scene_id
 
-MODELS = ("quasi_steady", "transient")
-AGREE_RMS = 0.10
-AGREE_T90 = (2.0 / 3.0, 1.5)
-# (figure, scenes, profiles too): the paper's Figures 1-4 (size ratio, f_L, start)
-FIGURES = {
-    "fig1": ([(1.25, 0.5, "lnb")], True),
-    "fig2": ([(1.25, 0.25, "lnb"), (1.25, 0.75, "lnb")], True),
-    "fig3": ([(1.25, 0.5, "mixed"), (1.25, 0.5, "snb")], False),
-    "fig4": ([(1.5, 0.5, "lnb"), (2.0, 0.5, "lnb")], False),
-}
+KINEMATICS = ("quasi_steady", "transient", "dem")
+CLOSURES = {"particle_force": {"model": "particle_force"}, "linear_shear": {"model": "linear_shear"},
+            "asymmetric": {"model": "asymmetric"}}
+LITERATURE = {"segregation": {"model": "particle_force", "alpha0": None, "c": 3.0, "k": None},
+              "diffusion": {"model": "shear_rate", "b": 0.042}, "momentum": {"model": "quasi_steady"}}
+FAIL_FRACTION = 0.10
+NOISE_MULTIPLE = 3.0
 
 
-def _key(fields) -> tuple[float, float, str]:
-    m = scene_of(fields)["mixture"]
-    return float(m["size_ratio"]), float(m["f_large"]), str(m["initial"])
+def reference_files(args) -> dict[str, Path]:
+    """Scene name -> fields file: the files given, else the shipped reference data (untagged only)."""
+    if args.fields:
+        return {p.parent.name if p.name == "fields.nc" else p.stem: p for p in args.fields}
+    folder = args.data_dir or data.campaign_directory(args.campaign)
+    files = {sid: data.path(sid, folder) for sid in data.available(folder)}
+    return {sid: path for sid, path in files.items() if tag(sid, read_netcdf(path)) is None or args.tags}
 
 
-def _closures(model: str, cells: int) -> dict:
-    return {"momentum": {"model": model}, "continuum": {"cells": cells}}
+def tag(name: str, fields) -> str | None:
+    """The tag of a scene id (``r2_fL0.5_lnb_th25_ramp`` -> ``ramp``), None for an untagged one."""
+    scene = dataset_scene(fields)
+    base = scene_id(scene.mixture.size_ratio, scene.mixture.f_large, scene.mixture.initial, scene.flow.angle_deg)
+    return name[len(base) + 1:] or None if name.startswith(base) else None
 
 
-def _predict(fit_on: list, target_fields, model: str, cells: int, target: str, window: Window):
-    """Calibrate on ``fit_on``, solve on ``target_fields``' layer and times; return (prediction, fit)."""
-    closures = _closures(model, cells)
-    fit = calibrate(fit_on, closures, target=target, window=window)
-    scene = model_scene(target_fields, closures=closures)
-    return solve(apply_fit(scene, fit.to_dict())), fit
+def seed_noise(fields) -> float:
+    """sigma_seed of y_com_L: RMS over time of its standard deviation across seeds (NaN for one seed)."""
+    seeds = int(fields.attrs.get("n_seeds", 1))
+    if seeds < 2 or "y_com_L_sem" not in fields:
+        return math.nan
+    return float(np.sqrt(np.nanmean(fields["y_com_L_sem"].values ** 2 * seeds)))
 
 
-def _metrics(fields, prediction, window: Window, prefix: str) -> dict:
-    m = compare(fields, prediction, window)
-    separation = m["steady_y_com_L"]["dem"] - m["steady_y_com_S"]["dem"]
-    t90 = m["t90"]
-    ratio = t90["model"] / t90["dem"] if t90.get("model") and t90.get("dem") else math.nan
-    rms = m["rms_y_com_L"]
-    agrees = rms <= AGREE_RMS * abs(separation) and AGREE_T90[0] <= ratio <= AGREE_T90[1]
-    return {
-        "dem_separation": separation,
-        f"{prefix}rms_y_com_L": rms,
-        f"{prefix}rms_y_com_L_rel": rms / abs(separation) if separation else math.nan,
-        f"{prefix}rms_y_com_S": m["rms_y_com_S"],
-        f"{prefix}rms_f_L_bulk": m["rms_f_L_bulk_overall"],
-        f"{prefix}t90_ratio": ratio,
-        f"{prefix}steady_dy_com_L": m["steady_y_com_L"]["difference"],
-        f"{prefix}agrees": bool(agrees),
-    }
+def separation(fields) -> float:
+    """The DEM's steady y_com_L - y_com_S: mean over the last 10 % of the run."""
+    t = fields["time"].values
+    late = t >= t[-1] - 0.1 * (t[-1] - t[0])
+    return float(np.mean(fields["y_com_L"].values[late] - fields["y_com_S"].values[late]))
 
 
-def verdict(named_fields: dict, target: str, cells: int, window: Window, figures: Path | None) -> list[dict]:
-    """One row per scene and momentum model (see the module docstring)."""
-    rows, own_predictions = [], {}
-    by_key = {_key(ds): name for name, ds in named_fields.items()}
-    for name, ds in named_fields.items():
-        r, f_large, start = _key(ds)
-        peers = [other for other, o in named_fields.items() if other != name and _key(o)[0] == r]
-        steady = data.steady_state(ds)
-        for model in MODELS:
+def template(closure: str, kinematics: str, cells: int) -> dict:
+    """The model choice of a fit (the dict form of its model sections)."""
+    momentum = {"model": "quasi_steady" if kinematics == "dem" else kinematics}
+    return {"segregation": CLOSURES[closure], "diffusion": {"model": "shear_rate"}, "momentum": momentum,
+            "continuum": {"cells": cells}}
+
+
+def held_out(files: dict, name: str, peers: list[str], closure: str, kinematics: str, target: str,
+             cells: int) -> tuple[dict, object]:
+    """Fit on ``peers``, predict ``name``: the metrics row and the prediction."""
+    fields = read_netcdf(files[name])
+    oracle = kinematics == "dem"
+    fit = calibrate([files[p] for p in peers], template(closure, kinematics, cells), target=target, oracle=oracle)
+    scene = model_scene(fields, fit.template, oracle_kinematics(files[name]) if oracle else None)
+    prediction = solve(scene)
+    params = {f"fit_{n.split('.')[1]}": float(v) for n, v in zip(fit.names, fit.values)}
+    return {**params, **judged(fields, prediction)}, prediction
+
+
+def literature(files: dict, name: str, cells: int) -> tuple[dict, object]:
+    """The prediction with the literature constants, no fit (I0 matched to the DEM's inertial number)."""
+    fields = read_netcdf(files[name])
+    chosen = load_scene({**dataset_scene(fields).to_dict(), **LITERATURE, "continuum": {"cells": cells}})
+    angle = chosen.flow.angle_deg
+    inertial, _ = dem_inertial_number(fields, Window(), angle)
+    prediction = solve(model_scene(fields, chosen.replace(rheology=rheology_matching(chosen.rheology, [angle], [inertial]))))
+    return judged(fields, prediction), prediction
+
+
+def judged(fields, prediction) -> dict:
+    """RMS of y_com_L, the t90 ratio, and the verdict against the separation and the noise."""
+    m = compare(fields, prediction, Window())
+    delta, noise, rms = separation(fields), seed_noise(fields), m["rms_y_com_L"]
+    fails = rms > FAIL_FRACTION * abs(delta) and not rms <= NOISE_MULTIPLE * noise
+    return {"rms_y_com_L": rms, "rms_over_separation": rms / abs(delta), "rms_over_noise": rms / noise,
+            "t90_ratio": m["t90"]["ratio"], "rms_f_L": m["rms_f_L_bulk_overall"], "fails": bool(fails)}
+
+
+def rows_of(files: dict, args) -> tuple[list[dict], dict]:
+    """Every scene x closure x kinematics x target, and the literature row; and the predictions."""
+    meta = {name: read_netcdf(path) for name, path in files.items()}
+    ratio = {name: float(dataset_scene(ds).mixture.size_ratio) for name, ds in meta.items()}
+    rows, predictions = [], {}
+    for name, fields in meta.items():
+        peers = [p for p in files if p != name and ratio[p] == ratio[name]]
+        base = {"scene": name, "size_ratio": ratio[name], "separation": separation(fields),
+                "seed_noise": seed_noise(fields), "n_seeds": int(fields.attrs.get("n_seeds", 1))}
+        cases = [(c, k, t) for c in args.closures for k in args.kinematics for t in args.targets] if peers else []
+        for closure, kinematics, target in cases:
             clock = time.perf_counter()
-            own, fit = _predict([ds], ds, model, cells, target, window)
-            own_predictions.setdefault(name, {})[model.replace("_", "-")] = own
-            row = {"scene": name, "size_ratio": r, "f_large": f_large, "start": start, "momentum": model,
-                   "target": target, "steady": steady.steady, "steady_drift": steady.drift,
-                   **{f"fit_{n.split('.')[1]}": v for n, v in zip(fit.names, fit.values)},
-                   **_metrics(ds, own, window, "own_")}
-            if peers:
-                heldout, hfit = _predict([named_fields[p] for p in peers], ds, model, cells, target, window)
-                row.update({"heldout_fitted_on": " ".join(peers),
-                            **{f"heldout_fit_{n.split('.')[1]}": v for n, v in zip(hfit.names, hfit.values)},
-                            **_metrics(ds, heldout, window, "heldout_")})
-            row["seconds"] = time.perf_counter() - clock
-            rows.append(row)
-            print(_line(row), flush=True)
-    if figures is not None:
-        _figures(named_fields, by_key, own_predictions, figures)
-    return rows
-
-
-def _figures(named_fields, by_key, predictions, folder: Path) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    for figure, (keys, profiles) in FIGURES.items():
-        for key in keys:
-            name = by_key.get(key)
-            if name is None:
-                continue
-            stem = f"{figure}_r{key[0]:g}_fL{key[1]:g}_{key[2]}"
-            save_figure(com_figure(named_fields[name], predictions[name]), folder / f"{stem}_com")
-            if profiles:
-                save_figure(profile_figure(named_fields[name], predictions[name]), folder / f"{stem}_profiles")
-
-
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return "-" if math.isnan(value) else f"{value:.3g}"
-    return str(value)
-
-
-COLUMNS = ("scene", "momentum", "steady", "dem_separation",
-           "own_rms_y_com_L", "own_rms_y_com_S", "own_t90_ratio", "own_steady_dy_com_L",
-           "heldout_rms_y_com_L", "heldout_rms_y_com_L_rel", "heldout_rms_y_com_S", "heldout_t90_ratio",
-           "heldout_steady_dy_com_L", "heldout_agrees")
+            try:
+                row, prediction = held_out(files, name, peers, closure, kinematics, target, args.cells)
+                predictions.setdefault(name, {})[f"{kinematics}{'' if kinematics != 'dem' else ' (oracle)'}"] = prediction
+            except (IdentifiabilityError, RuntimeError, ValueError) as err:
+                row = {"error": str(err).splitlines()[0][:200]}
+            rows.append({**base, "closure": closure, "kinematics": kinematics, "target": target,
+                         "fitted_on": " ".join(peers), **row, "seconds": round(time.perf_counter() - clock, 1)})
+            print(_line(rows[-1]), flush=True)
+        if args.literature:
+            row, prediction = literature(files, name, args.cells)
+            predictions.setdefault(name, {})["literature"] = prediction
+            rows.append({**base, "closure": "particle_force", "kinematics": "quasi_steady", "target": "none (literature)",
+                         **row})
+            print(_line(rows[-1]), flush=True)
+    return rows, {"meta": meta, "predictions": predictions}
 
 
 def _line(row: dict) -> str:
-    return " | ".join(_fmt(row.get(c, "-")) for c in COLUMNS)
+    keys = ("scene", "closure", "kinematics", "target", "rms_y_com_L", "separation", "seed_noise", "t90_ratio", "fails",
+            "error")
+    return " | ".join(f"{row[k]:.3g}" if isinstance(row.get(k), float) else str(row.get(k, "-")) for k in keys)
 
 
-def markdown(rows: list[dict], target: str) -> str:
-    """The table per scene, and the verdict per size ratio and momentum model."""
-    lines = [f"Calibration target: `{target}`. RMS in d (`_rel`: over the DEM's steady separation "
-             "y_com_L - y_com_S); t90 ratio = model / DEM; steady dy = model - DEM (d).", "",
-             "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    lines += ["| " + _line(row) + " |" for row in rows]
-    lines += ["", "| size ratio | momentum | scenes | held-out agree | verdict |", "|---|---|---|---|---|"]
-    for (r, model), group in _groups(rows).items():
-        judged = [row for row in group if "heldout_agrees" in row]
-        agree = sum(row["heldout_agrees"] for row in judged)
-        word = "agreement" if judged and agree == len(judged) else ("failure" if judged else "no held-out scene")
-        lines.append(f"| {r:g} | {model} | {len(group)} | {agree} of {len(judged)} | {word} |")
+def markdown(rows: list[dict]) -> str:
+    """One line per scene: Delta, sigma_seed, and the held-out RMS of y_com_L per kinematics (target y_com,
+    particle force first), failures in bold; then the count of failures per size ratio and kinematics."""
+    columns = list(dict.fromkeys((r["closure"], r["kinematics"], r["target"]) for r in rows))
+    head = " | ".join(f"{k}{' (oracle)' if k == 'dem' else ''}, {c}, {t}" for c, k, t in columns)
+    lines = [f"| scene | Delta (d) | sigma_seed (d) | {head} |", "|---|---|---|" + "---|" * len(columns)]
+    by_scene: dict[str, dict] = {}
+    for r in rows:
+        by_scene.setdefault(r["scene"], {})[(r["closure"], r["kinematics"], r["target"])] = r
+    for scene, cells in by_scene.items():
+        first = next(iter(cells.values()))
+        values = []
+        for key in columns:
+            r = cells.get(key)
+            if r is None or "rms_y_com_L" not in r:
+                values.append("-" if r is None else "error")
+                continue
+            text = f"{r['rms_y_com_L']:.2f} ({r['t90_ratio']:.2f})" if r["t90_ratio"] else f"{r['rms_y_com_L']:.2f}"
+            values.append(f"**{text}**" if r["fails"] else text)
+        lines.append(f"| {scene} | {first['separation']:.2f} | {first['seed_noise']:.3f} | " + " | ".join(values) + " |")
+    lines += ["", "| size ratio | " + " | ".join(f"{k}, {c}, {t}" for c, k, t in columns) + " |",
+              "|---|" + "---|" * len(columns)]
+    for r in sorted({row["size_ratio"] for row in rows}):
+        counts = []
+        for key in columns:
+            group = [row for row in rows if row["size_ratio"] == r and (row["closure"], row["kinematics"], row["target"]) == key
+                     and "fails" in row]
+            counts.append(f"{sum(g['fails'] for g in group)} of {len(group)} fail" if group else "-")
+        lines.append(f"| {r:g} | " + " | ".join(counts) + " |")
     return "\n".join(lines) + "\n"
-
-
-def _groups(rows):
-    out = {}
-    for row in rows:
-        out.setdefault((row["size_ratio"], row["momentum"]), []).append(row)
-    return dict(sorted(out.items()))
 
 
 def _write_csv(rows: list[dict], path: Path) -> None:
@@ -178,30 +205,43 @@ def _write_csv(rows: list[dict], path: Path) -> None:
 
 
 def main() -> None:
+    """Run the protocol, write the table and the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("fields", nargs="*", type=Path, help="reduced fields files (default: the shipped reference data)")
     parser.add_argument("--data-dir", type=Path, help="folder of reference files instead of the shipped data/")
-    parser.add_argument("--target", choices=("f_L", "y_com", "both"), default="y_com",
-                        help="calibration target (default y_com, the quantity the verdict measures; on the project's "
-                             "r = 2 runs it predicted mixed -> LNB better than f_L, 0.69 against 1.28 d, and "
-                             "LNB -> mixed worse, 0.25 against 0.14 d)")
-    parser.add_argument("--cells", type=int, default=50, help="continuum cells (50: y_com error ~0.01 d, README)")
-    parser.add_argument("-o", "--output", type=Path, required=True, help="folder for verdict.csv, verdict.md, figures")
+    parser.add_argument("--campaign", choices=data.CAMPAIGNS, help="an earlier shipped campaign instead of the current one")
+    parser.add_argument("--tags", action="store_true", help="include the tagged variants of the reference data")
+    parser.add_argument("--kinematics", nargs="+", choices=KINEMATICS, default=list(KINEMATICS))
+    parser.add_argument("--closures", nargs="+", choices=CLOSURES, default=["particle_force"])
+    parser.add_argument("--targets", nargs="+", choices=("y_com", "f_L", "both"), default=["y_com"])
+    parser.add_argument("--no-literature", dest="literature", action="store_false", help="leave out the literature row")
+    parser.add_argument("--cells", type=int, default=50, help="continuum cells (50: y_com error ~0.01 d)")
+    parser.add_argument("--figures", action="store_true", help="one y_com figure per scene in OUTPUT/figures")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="folder for verdict.csv and verdict.md")
+    add_quick(parser, "the first two scenes of one size ratio of the first campaign (v1), quasi_steady, 20 cells")
     args = parser.parse_args()
-    if args.fields:
-        named = {path.parent.name if path.name == "fields.nc" else path.stem: read_netcdf(path) for path in args.fields}
-    else:
-        named = {sid: data.load(sid, args.data_dir) for sid in data.available(args.data_dir)}
-    if not named:
-        raise SystemExit("no fields: no reference data shipped yet and no files given")
-    print(" | ".join(COLUMNS))
-    rows = verdict(named, args.target, args.cells, Window(), args.output / "figures")
+    if args.quick:
+        args.campaign = "v1"
+    files = reference_files(args)
+    if args.quick:
+        first = next(iter(files))
+        ratio = dataset_scene(read_netcdf(files[first])).mixture.size_ratio
+        same = [n for n in files if dataset_scene(read_netcdf(files[n])).mixture.size_ratio == ratio][:2]
+        files, args.kinematics, args.cells, args.literature = {n: files[n] for n in same}, ["quasi_steady"], 20, False
+    if not files:
+        raise SystemExit("no fields: no reference data shipped and no files given")
+    rows, out = rows_of(files, args)
     args.output.mkdir(parents=True, exist_ok=True)
     _write_csv(rows, args.output / "verdict.csv")
-    text = markdown(rows, args.target)
+    text = markdown(rows)
     with atomic_path(args.output / "verdict.md") as tmp:
         tmp.write_text(text)
     print("\n" + text)
+    if args.figures:
+        folder = args.output / "figures"
+        folder.mkdir(exist_ok=True)
+        for name, models in out["predictions"].items():
+            save_figure(com_figure(out["meta"][name], models), folder / f"{name}_com")
 
 
 if __name__ == "__main__":

@@ -190,7 +190,7 @@ def test_a_data_scene_that_is_not_shipped_is_refused_naming_the_available_ids(pa
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config))
     proc = snakemake(tmp_path, "-n", "--configfile", str(tmp_path / "bad.yaml"), configfile=None, check=False)
     assert proc.returncode != 0
-    assert f"no reference data for scene 'r2_fL0.5_snb_th25'" in proc.stdout + proc.stderr
+    assert "no reference data for scene 'r2_fL0.5_snb_th25'" in proc.stdout + proc.stderr
     assert f"available: {SCENE}" in proc.stdout + proc.stderr
 
 

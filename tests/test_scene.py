@@ -11,7 +11,7 @@ import yaml
 
 from pysegregate import Scene, SceneError, load_scene, solve, validate_scene
 from pysegregate.cli import main
-from pysegregate.scene import SCHEMA_VERSION, Closure, Dem, section_schema
+from pysegregate.scene import SCHEMA_VERSION, Closure, section_schema
 
 BASE = {"mixture": {"size_ratio": 1.5, "f_large": 0.5, "initial": "lnb"}}
 ROOT = Path(__file__).resolve().parents[1]

@@ -4,7 +4,7 @@ limit, equal grains, and what the N-species solver refuses."""
 import numpy as np
 import pytest
 
-from pysegregate.continuum.discretisation import BOUND_TOL, SegregationOperator, SegregationSystem
+from pysegregate.continuum.discretisation import BOUND_TOL
 from pysegregate.continuum.exact import species_steady_state
 from pysegregate.continuum.model import Model
 from pysegregate.continuum.runners import build_system

@@ -1,0 +1,50 @@
+"""Every benchmark script runs in its ``--quick`` mode (tiny inputs) and prints its report, so none rots.
+
+The scripts are run as a user runs them, ``python benchmarks/<script>.py --quick``, in a
+temporary working folder; the numbers they print are not asserted (they are measurements), only
+that each script runs to its end and reports what it is for.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+# script -> (extra arguments, words its report must contain)
+QUICK = {
+    "accuracy_cole_hopf.py": ([], "max error"),
+    "bench_calibrate.py": ([], "forward solves"),
+    "bench_cli_startup.py": ([], "validate"),
+    "bench_continuum.py": ([], "BDF/numba"),
+    "bench_dem.py": (["--workdir", "{tmp}/dem"], "atom-steps/s"),
+    "bench_momentum.py": ([], "cost ratio transient / quasi-steady"),
+    "bench_reduce.py": ([], "frames per CPU second"),
+    "contact_equivalence.py": (["--workdir", "{tmp}/contact"], "RMS over time of the difference"),
+    "kinematics_vs_dem.py": ([], "| scene | kinematics |"),
+    "momentum_auto.py": ([], "max E/R"),
+    "start_from_rest.py": (["--workdir", "{tmp}/rest"], "outcome"),
+    "verdict.py": (["-o", "{tmp}/verdict"], "| scene | Delta (d) | sigma_seed (d) |"),
+}
+
+
+def test_every_script_has_a_quick_run_here():
+    scripts = sorted(p.name for p in BENCHMARKS.glob("*.py") if not p.name.startswith("_"))
+    assert scripts == sorted(QUICK)
+    for name in scripts:
+        text = (BENCHMARKS / name).read_text()
+        assert "add_quick(" in text, f"{name} has no --quick mode"
+        assert not any(f"import {other[:-3]}" in text or f"from {other[:-3]} import" in text
+                       for other in scripts if other != name), f"{name} imports another script"
+
+
+@pytest.mark.parametrize("script", sorted(QUICK))
+def test_quick_mode_runs_and_reports(script, tmp_path):
+    extra, words = QUICK[script]
+    args = [a.format(tmp=tmp_path) for a in extra]
+    done = subprocess.run([sys.executable, str(BENCHMARKS / script), "--quick", *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert words in done.stdout, done.stdout[-2000:]
