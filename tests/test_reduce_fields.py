@@ -200,3 +200,26 @@ def test_cli_writes_netcdf_with_units(tmp_path, capsys):
     for var in ds.variables.values():
         assert var.attrs["long_name"] and (var.dtype.kind in "USO" or var.attrs["units"])  # (labels have no units)
     assert "size_ratio: 1.5" in ds.attrs["scene"] and "bin_width: 0.5" in ds.attrs["reduction"]
+
+
+def test_lateral_columns_give_each_columns_centre_of_mass_and_their_spread(tmp_path):
+    # large grains at two heights: the left half of the box (x < 3) low, the right half high
+    low, high = layer(SPACING * 0.5, 2, SPACING), layer(SPACING * 3.5, 2, SPACING)
+
+    def part(lay, keep):
+        return {k: np.asarray(v)[keep] for k, v in lay.items()}
+
+    grains = [part(low, low["x"] < 3.0), part(high, high["x"] > 3.0),
+              layer(SPACING * 1.5, 1, SPACING), layer(SPACING * 2.5, 1, SPACING)]
+    run = write_run(tmp_path, [frame(grains)] * 2)
+    ds = reduce_run(run, {"bin_width": SPACING, "y_max": 6 * SPACING, "lateral_columns": 2})
+    np.testing.assert_allclose(ds.x.values, [1.5, 4.5], rtol=1e-12)
+    large = ds.y_com_x.sel(species="large").isel(time=0).values
+    np.testing.assert_allclose(large, [SPACING * 0.5, SPACING * 3.5], rtol=1e-12)
+    np.testing.assert_allclose(ds.y_com_spread.sel(species="large").values, SPACING * 1.5, rtol=1e-12)
+    # the small grains fill both columns alike: no spread; the mean over columns is y_com
+    np.testing.assert_allclose(ds.y_com_spread.sel(species="small").values, 0.0, atol=1e-12)
+    np.testing.assert_allclose(ds.y_com_x.mean("x").values, ds.y_com.values, rtol=1e-12)
+    assert ds.y_com_x.attrs["units"] == "d" and "column" in ds.y_com_x.attrs["long_name"]
+    # without the option the file has no column variables
+    assert "y_com_x" not in reduce_run(run, {"bin_width": SPACING})

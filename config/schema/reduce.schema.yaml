@@ -62,6 +62,17 @@ properties:
     minimum: 0
     maximum: 1.0e+6
     default: 0.0
+  lateral_columns:
+    description: >
+      Resolve the flow direction as well: the box is cut into this many equal columns along x
+      (down-slope) and each species' centre of mass is taken in each column, y_com_x(time,
+      species, x), with its spread across the columns, y_com_spread(time, species) (the standard
+      deviation over x), which a two-dimensional overturn of the layer (plumes) raises above the
+      noise of the grain numbers. 0 for none.
+    type: integer
+    minimum: 0
+    maximum: 256
+    default: 0
   free_surface_fraction:
     description: >
       Free-surface criterion: the surface is where the solids fraction falls to this fraction of

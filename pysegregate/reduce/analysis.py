@@ -61,6 +61,9 @@ class ChuteProfiles(AnalysisBase):
         Bin the stress columns.
     remove_streaming : bool
         See :func:`~pysegregate.reduce.binning.bin_frame`.
+    columns : int
+        Number of equal columns along x (the flow direction) in which the species' centres of
+        mass are also taken; 0 for none.
 
     Attributes
     ----------
@@ -69,6 +72,11 @@ class ChuteProfiles(AnalysisBase):
         parts below and above the bin range).
     results.com : numpy.ndarray, shape (n_frames, N)
         Mean centre height of the grains of each species above ``base_top``.
+    results.com_x : numpy.ndarray, shape (n_frames, N, columns)
+        The same in each column along x (NaN where a column holds no grain of the species);
+        only with ``columns`` > 0.
+    results.lx : numpy.ndarray, shape (n_frames,)
+        Box length along x of each frame.
     results.step, results.area : numpy.ndarray, shape (n_frames,)
         LAMMPS step and box cross-section Lx * Ly of each frame.
     results.time : numpy.ndarray, shape (n_frames,)
@@ -84,7 +92,7 @@ class ChuteProfiles(AnalysisBase):
         return ("serial", "multiprocessing", "dask")
 
     def __init__(self, reader, edges, species, densities, base_top, tilt_step, dt, stress=False, remove_streaming=True,
-                 **kwargs):
+                 columns=0, **kwargs):
         super().__init__(reader, **kwargs)
         self._edges = np.asarray(edges, dtype=float)
         self._species = np.asarray(species, dtype=int)
@@ -94,6 +102,7 @@ class ChuteProfiles(AnalysisBase):
         self._dt = float(dt)
         self._stress = bool(stress)
         self._remove_streaming = bool(remove_streaming)
+        self._columns = int(columns)
         self._names = sum_names(self._densities.size, self._stress)
         needed = ["z", "radius"] + (list(STRESS_COLUMNS.values()) if self._stress else [])
         missing = [col for col in needed if col not in reader.ts.data]
@@ -106,6 +115,9 @@ class ChuteProfiles(AnalysisBase):
         self.results.com = np.zeros((n, self._densities.size))
         self.results.step = np.zeros(n, dtype=np.int64)
         self.results.area = np.zeros(n)
+        self.results.lx = np.zeros(n)
+        if self._columns:
+            self.results.com_x = np.zeros((n, self._densities.size, self._columns))
 
     def _single_frame(self):
         ts = self._ts
@@ -120,13 +132,26 @@ class ChuteProfiles(AnalysisBase):
             members = self._species == j
             count = np.count_nonzero(members)
             self.results.com[i, j] = np.sum(z[members]) / count - self._base_top if count else np.nan
+        if self._columns:
+            self.results.com_x[i] = self._column_heights(ts.positions[:, 0].astype(float), z, ts.dimensions[0])
         self.results.step[i] = ts.data["step"]
         self.results.area[i] = ts.dimensions[0] * ts.dimensions[1]
+        self.results.lx[i] = ts.dimensions[0]
+
+    def _column_heights(self, x: np.ndarray, z: np.ndarray, lx: float) -> np.ndarray:
+        """Mean centre height above the base of each species in each column along x, (N, columns)."""
+        column = np.minimum((np.mod(x, lx) / lx * self._columns).astype(int), self._columns - 1)
+        index = self._species * self._columns + column
+        size = self._densities.size * self._columns
+        count = np.bincount(index, minlength=size).reshape(-1, self._columns)
+        total = np.bincount(index, weights=z - self._base_top, minlength=size).reshape(-1, self._columns)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
     def _get_aggregator(self):
         stack = ResultsGroup.ndarray_vstack
-        return ResultsGroup(lookup={"sums": stack, "com": stack, "step": ResultsGroup.ndarray_hstack,
-                                    "area": ResultsGroup.ndarray_hstack})
+        return ResultsGroup(lookup={"sums": stack, "com": stack, "com_x": stack, "step": ResultsGroup.ndarray_hstack,
+                                    "area": ResultsGroup.ndarray_hstack, "lx": ResultsGroup.ndarray_hstack})
 
     def _conclude(self):
         self.results.time = (self.results.step - self._tilt_step) * self._dt
@@ -146,5 +171,8 @@ def sums_dataset(parts) -> xr.Dataset:
     keep = np.r_[True, np.diff(np.maximum.accumulate(step)) > 0]
     sums, com = join("sums")[keep], join("com")[keep]
     data = {name: (("time", "bin"), sums[:, k]) for k, name in enumerate(parts[0]["names"])}
-    data.update(y_com=(("time", "species"), com), area=("time", join("area")[keep]), step=("time", step[keep]))
+    data.update(y_com=(("time", "species"), com), area=("time", join("area")[keep]), lx=("time", join("lx")[keep]),
+                step=("time", step[keep]))
+    if "com_x" in parts[0]:
+        data["y_com_x"] = (("time", "species", "x"), join("com_x")[keep])
     return xr.Dataset(data, coords={"time": join("time")[keep]})

@@ -20,6 +20,7 @@ def _reduce_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--settings", help="YAML file with reduce settings (keys of config/schema/reduce.schema.yaml)")
     p.add_argument("--bin-width", type=float, help="bin width in d")
     p.add_argument("--time-window", type=float, help="averaging window in sqrt(d/g) (0: every frame)")
+    p.add_argument("--lateral-columns", type=int, help="also the centres of mass in this many columns along x (0: none)")
     p.add_argument("--keep-good-frames", action="store_true", default=None,
                    help="on a truncated or corrupted dump, keep the frames read before the bad one")
     p.add_argument("-j", "--workers", type=positive_int, default=1, help="processes over which the frames are split (>= 1)")
@@ -36,7 +37,8 @@ def _reduce(args: argparse.Namespace) -> int:
     if not args.verbose:
         logging.getLogger("MDAnalysis").setLevel(logging.WARNING)
     settings = dict(read_yaml(args.settings) or {}) if args.settings else {}
-    options = {"bin_width": args.bin_width, "time_window": args.time_window, "keep_good_frames": args.keep_good_frames}
+    options = {"bin_width": args.bin_width, "time_window": args.time_window, "lateral_columns": args.lateral_columns,
+               "keep_good_frames": args.keep_good_frames}
     settings.update({key: value for key, value in options.items() if value is not None})
     ds = reduce_run(args.dem_dirs, settings, n_workers=args.workers)
     write_netcdf(ds, args.output, title="pysegregate DEM fields: depth profiles of a bidisperse chute flow over time",

@@ -35,6 +35,9 @@ VARIABLES = {
     "mu_trace": ("1", "effective friction |sigma_xz| / (-trace(sigma)/3)"),
     "y_com_L": ("d", "centre of mass of the large species above the base top"),
     "y_com_S": ("d", "centre of mass of the small species above the base top"),
+    "x": ("d", "down-slope position of the column centre"),
+    "y_com_x": ("d", "centre of mass of the species above the base top in each column along x"),
+    "y_com_spread": ("d", "standard deviation over the columns along x of the species' centre of mass"),
     "free_surface": ("d", "free-surface height above the base top"),
     "mass_below": ("m", "grain mass below the bin range"),
     "mass_above": ("m", "grain mass above the bin range"),
@@ -72,6 +75,14 @@ def time_average(sums: xr.Dataset, window: float) -> xr.Dataset:
     data = {name: (var.dims, mean(var.values)) for name, var in sums.data_vars.items()}
     data["n_frames"] = ("time", counts)
     return xr.Dataset(data, coords={"time": mean(sums.time.values)})
+
+
+def _column_spread(heights: np.ndarray) -> np.ndarray:
+    """Standard deviation over the last axis (columns), NaN unless every column is occupied."""
+    out = np.full(heights.shape[:-1], np.nan)
+    full = np.isfinite(heights).all(axis=-1)
+    out[full] = heights[full].std(axis=-1)
+    return out
 
 
 def _ratio(num, den):
@@ -150,7 +161,9 @@ def derive_fields(sums: xr.Dataset, y_edges: np.ndarray, free_surface_fraction: 
         ``shear_rate`` (and with stress sums ``pressure``, ``pressure_trace``, ``shear_stress``,
         ``inertial_number``, ``mu`` and their ``_trace`` variants) on ``(time, y)``;
         ``free_surface``, ``mass_below``, ``mass_above``, ``n_frames`` on ``time``. The inertial
-        number uses the local mixture density.
+        number uses the local mixture density. With column sums (``reduce.lateral_columns``)
+        also ``y_com_x(time, species, x)`` and ``y_com_spread(time, species)``, its standard
+        deviation over the columns.
     """
     inner = slice(1, -1)
     s = {name: var.values for name, var in sums.data_vars.items()}
@@ -191,7 +204,13 @@ def derive_fields(sums: xr.Dataset, y_edges: np.ndarray, free_surface_fraction: 
     )
     if large is not None:
         data.update(y_com_L=("time", s["y_com"][:, large]), y_com_S=("time", s["y_com"][:, 1 - large]))
-    ds = xr.Dataset(data, coords={"time": sums.time.values, "y": y, "species": list(names)})
+    coords = {"time": sums.time.values, "y": y, "species": list(names)}
+    if "y_com_x" in s:
+        columns = s["y_com_x"].shape[-1]
+        coords["x"] = (np.arange(columns) + 0.5) * float(np.mean(s["lx"])) / columns
+        data.update(y_com_x=(("time", "species", "x"), s["y_com_x"]),
+                    y_com_spread=(("time", "species"), _column_spread(s["y_com_x"])))
+    ds = xr.Dataset(data, coords=coords)
     for name, var in ds.variables.items():
         units, long_name = VARIABLES[name]
         var.attrs.update(long_name=long_name, **({} if units is None else {"units": units}))

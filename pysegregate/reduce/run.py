@@ -113,7 +113,8 @@ def _reduce_dump(path: Path, species: np.ndarray, densities, edges: np.ndarray, 
         if reader.n_atoms != species.size:
             raise ValueError(f"dump file {path} has {reader.n_atoms} atoms, the first dump {species.size}; the atom count must not change")
         analysis = ChuteProfiles(reader, meta["base_top"] + edges, species, densities, meta["base_top"], meta["tilt_step"],
-                                 meta["dt"], stress=stress, remove_streaming=settings.remove_streaming_stress)
+                                 meta["dt"], stress=stress, remove_streaming=settings.remove_streaming_stress,
+                                 columns=settings.lateral_columns)
         if n_workers > 1:
             analysis.run(stop=stop, backend=ForkserverBackend(n_workers), unsupported_backend=True)
         else:

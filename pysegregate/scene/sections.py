@@ -436,6 +436,7 @@ class Reduce(_Section):
     stress: str | bool
     remove_streaming_stress: bool
     time_window: float
+    lateral_columns: int
     free_surface_fraction: float
     keep_good_frames: bool
 
