@@ -4,8 +4,9 @@
 # Edit the account and partition below first. Every job becomes one SLURM job. A DEM job asks for
 # `tasks` MPI ranks of one core each; `pysegregate dem --ranks N` starts LAMMPS on them with the
 # mpich wheel's mpiexec (MPICH's Hydra launcher, which uses SLURM's own launcher inside an
-# allocation). LAMMPS splits the box along x and y only, so keep tasks <= (box area) / 4 d^2.
-# Not tested on a real cluster here: check one scene first (add `--until dem` and one scene id).
+# allocation). LAMMPS splits the box along x and y only, so keep tasks <= (box area) / (2 d_L)^2.
+# Tested against a real single-node SLURM (tests/test_slurm.py); sizing ranks, cost and resuming:
+# docs/workflow.md. Check one scene at your site first (add `--until dem` and one scene id).
 executor: slurm
 jobs: 30                  # SLURM jobs queued or running at once
 latency-wait: 60          # seconds to wait for outputs to appear on a shared file system
@@ -20,10 +21,14 @@ default-resources:
   mem_mb_per_cpu: 2000
 set-threads:
   dem: 1                  # cores per MPI rank
+  dem_seed: 1
   reduce: 4
 set-resources:
   dem:
     tasks: 16             # MPI ranks per DEM job
-    runtime: 2880         # minutes; the cost per scene is estimated in config/paper.yaml
+    runtime: 2880         # minutes; the cost per scene: docs/workflow.md
+  dem_seed:               # the DEM runs of scenes with seeds (the same settings)
+    tasks: 16
+    runtime: 2880
   reduce:
     runtime: 240
