@@ -22,10 +22,14 @@ QUICK = {
     "bench_dem.py": (["--workdir", "{tmp}/dem"], "atom-steps/s"),
     "bench_momentum.py": ([], "cost ratio transient / quasi-steady"),
     "bench_reduce.py": ([], "frames per CPU second"),
+    "bench_species.py": ([], "BDF / TR-BDF2"),
     "contact_equivalence.py": (["--workdir", "{tmp}/contact"], "RMS over time of the difference"),
     "kinematics_vs_dem.py": ([], "| scene | kinematics |"),
     "momentum_auto.py": ([], "max E/R"),
+    "plumes.py": ([], "grain-number noise"),
+    "protocol.py": ([], "| quantity |"),
     "start_from_rest.py": (["--workdir", "{tmp}/rest"], "outcome"),
+    "steady_fixed_point.py": ([], "last two outputs"),
     "verdict.py": (["-o", "{tmp}/verdict"], "| scene | Delta (d) | sigma_seed (d) |"),
 }
 

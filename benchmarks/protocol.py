@@ -1,0 +1,143 @@
+"""The start of the flow, seed by seed: tilted from rest, with a velocity ramp, on a base of large grains.
+
+Each variant is given as NAME=FOLDER, a scene's results folder with one DEM run per seed
+(``dem_seed<k>/``, as the workflow writes them). Every seed is reduced on its own
+(:func:`pysegregate.reduce.reduce_run`) and gives:
+
+* ``U_peak`` and ``t_peak``: the largest bulk velocity U (mass-weighted mean u_x of the flowing
+  grains at each progress report, ``flow_history.json``) and when; ``U_end``: U over the last quarter;
+* ``t90``: when y_com_L first covers 90 % of its change from t = 0 to its steady value (the mean
+  over the last quarter), :func:`pysegregate.analysis.metrics.time_to_fraction`;
+* ``sep``: the steady separation y_com_L - y_com_S (last quarter);
+* at the frame nearest ``t_peak`` and over the last quarter, where the layer moves and how: the
+  slip u_x of the lowest bin (``u_base``), the bulk-mean shear rate, solids fraction and
+  inertial number (bins of the bulk window, :func:`pysegregate.analysis.fields.bulk_mask`).
+
+The table gives each quantity's mean over the seeds and their standard deviation (the
+seed-to-seed spread of one run), and with ``--json`` writes every seed's row.
+
+    python benchmarks/protocol.py rest=results/r2_fL0.5_lnb_th25 ramp=results/r2_fL0.5_lnb_th25_ramp \\
+        base-large=results/r2_fL0.5_lnb_th25_base-large
+    python benchmarks/protocol.py --quick      # seconds: one tiny DEM run (the test config's box)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from _common import add_quick
+
+from pysegregate.analysis import Window
+from pysegregate.analysis.fields import bulk_mask
+from pysegregate.analysis.metrics import time_to_fraction
+from pysegregate.dem.outcome import read_history
+from pysegregate.reduce import reduce_run
+
+QUANTITIES = ("U_peak", "t_peak", "U_end", "t90", "sep", "u_base_peak", "u_base_end", "rate_peak", "rate_end",
+              "phi_peak", "phi_end", "I_peak", "I_end")
+
+
+def last_quarter(values: np.ndarray) -> np.ndarray:
+    """The last quarter of a series (along the first axis)."""
+    return values[3 * len(values) // 4:]
+
+
+def seed_row(run: Path) -> dict:
+    """The quantities of one DEM run (see the module notes)."""
+    history = read_history(run)
+    t_hist, u_hist = np.asarray(history["time"]), np.asarray(history["u_x"])
+    peak = int(np.argmax(u_hist))
+    ds = reduce_run(run)
+    time = ds.time.values
+    y_l, y_s = ds["y_com_L"].values, ds["y_com_S"].values
+    steady = float(last_quarter(y_l).mean())
+    bulk = bulk_mask(ds, Window())
+    at_peak = int(np.argmin(np.abs(time - t_hist[peak])))
+
+    def bulk_mean(name: str, frames) -> float:
+        values = ds[name].values[frames][..., bulk]
+        return float(np.nanmean(values))
+
+    end = slice(3 * len(time) // 4, None)
+    base = ds["u_x"].values[:, 0]
+    inertial = "inertial_number" if "inertial_number" in ds else None
+    row = {
+        "U_peak": float(u_hist[peak]), "t_peak": float(t_hist[peak]), "U_end": float(last_quarter(u_hist).mean()),
+        "t90": time_to_fraction(time, y_l, steady),
+        "sep": float(last_quarter(y_l - y_s).mean()),
+        "u_base_peak": float(base[at_peak]), "u_base_end": float(np.nanmean(base[end])),
+        "rate_peak": bulk_mean("shear_rate", at_peak), "rate_end": bulk_mean("shear_rate", end),
+        "phi_peak": bulk_mean("phi", at_peak), "phi_end": bulk_mean("phi", end),
+        "I_peak": bulk_mean(inertial, at_peak) if inertial else math.nan,
+        "I_end": bulk_mean(inertial, end) if inertial else math.nan,
+    }
+    return {k: (math.nan if v is None else v) for k, v in row.items()}
+
+
+def summary(rows: list[dict]) -> dict:
+    """Mean and seed-to-seed standard deviation of each quantity."""
+    out = {}
+    for name in QUANTITIES:
+        values = [r[name] for r in rows if not math.isnan(r[name])]
+        mean = statistics.fmean(values) if values else math.nan
+        spread = statistics.stdev(values) if len(values) > 1 else math.nan
+        out[name] = (mean, spread)
+    return out
+
+
+def table(results: dict[str, list[dict]]) -> str:
+    """A markdown table: one row per quantity, one column per variant (mean ± seed spread)."""
+    names = list(results)
+    stats = {name: summary(rows) for name, rows in results.items()}
+    lines = ["| quantity | " + " | ".join(f"{n} ({len(results[n])} seeds)" for n in names) + " |",
+             "|---|" + "---|" * len(names)]
+    for q in QUANTITIES:
+        cells = [f"{stats[n][q][0]:.3g} ± {stats[n][q][1]:.2g}" for n in names]
+        lines.append(f"| {q} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def quick_run(workdir: Path) -> dict[str, Path]:
+    """One tiny DEM run (config/test.yaml's box, 40 sqrt(d/g)) as a results folder of one seed."""
+    from pysegregate.dem import run_dem
+
+    scene = {"mixture": {"size_ratio": 2.0, "f_large": 0.5, "initial": "lnb"}, "flow": {"angle_deg": 25.0, "height": 6.0},
+             "dem": {"box": {"x": 6.0, "y": 6.0}, "contact": {"kn": 5000.0}, "dt": 1.5e-3, "run_time": 40.0,
+                     "dump_interval": 2.0, "progress_interval": 2.0, "settle": {"max_time": 50.0, "ke_threshold": 1e-4}}}
+    run_dem(scene, workdir / "quick" / "dem_seed1")
+    return {"quick": workdir / "quick"}
+
+
+def main() -> None:
+    """Reduce every seed of every variant and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("variants", nargs="*", metavar="NAME=FOLDER")
+    parser.add_argument("--json", type=Path, help="write every seed's row to this file")
+    add_quick(parser, "one seed of a tiny DEM run")
+    args = parser.parse_args()
+    if args.quick:
+        folders = quick_run(Path(tempfile.mkdtemp(prefix="protocol-")))
+    else:
+        if not args.variants:
+            parser.error("give NAME=FOLDER for each variant (or --quick)")
+        folders = dict(v.split("=", 1) for v in args.variants)
+    results = {}
+    for name, folder in folders.items():
+        runs = sorted(Path(folder).glob("dem_seed*/metadata.json"))
+        if not runs:
+            raise SystemExit(f"{name}: no finished DEM run (dem_seed*/metadata.json) in {folder}")
+        results[name] = [seed_row(meta.parent) for meta in runs]
+    print(table(results))
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
