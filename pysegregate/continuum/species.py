@@ -108,6 +108,13 @@ class SpeciesSystem:
         None when no closure reads the flow.
     """
 
+    #: Newton iterations of a step's two stages beyond which the next step refreshes the Jacobian.
+    #: The coloured finite-difference Jacobian costs 6 (N - 1) - 1 right-hand sides, so it is
+    #: kept while the stages converge in two iterations each: 2.1x (N = 3) and 1.7x (N = 4) less
+    #: CPU than refreshing after any second iteration, with the same steady error
+    #: (benchmarks/bench_species.py).
+    refresh_iterations = 4
+
     def __init__(self, operator: SpeciesOperator, species: int, flow=None):
         self.operator, self.species, self.flow = operator, species, flow
         m = species - 1

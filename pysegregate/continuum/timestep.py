@@ -390,7 +390,9 @@ def integrate(system, y0, output_times, rtol, atol, steady_rate=None, h0=None, *
         Provides ``rhs(y)``, ``jacobian(y)`` (banded), ``bands = (lower, upper)`` and
         ``check(y) -> bool``; optionally ``reuse_stage_derivative = True``: start each step from
         the BDF2 stage's derivative z_1 instead of re-evaluating R(y_1) (for very stiff systems,
-        where R(y_1) multiplies the stiff modes' Newton error by h lambda; it conserves as well).
+        where R(y_1) multiplies the stiff modes' Newton error by h lambda; it conserves as well);
+        optionally ``refresh_iterations``: the Newton iterations of a step's two stages beyond which
+        the Jacobian is refreshed (default 2, for an exact Jacobian; more for an approximate one).
     y0 : ndarray
         State at t = 0 (must pass ``check``).
     output_times : sequence of float
@@ -529,9 +531,10 @@ def _integrate(system, y0, output_times, rtol, atol, steady_rate, h0, settle_rat
         else:
             z0 = system.rhs(y)
             stats["rhs_evaluations"] += 1
-        # keep the Jacobian while each stage converges at its first update
+        # keep the Jacobian while the stages converge within the system's refresh_iterations
+        # (default 2: each stage at its first update)
         fresh = False
-        if stats["newton_iterations"] - iterations > 2:
+        if stats["newton_iterations"] - iterations > getattr(system, "refresh_iterations", 2):
             jac = None
         rate = np.max(np.abs(z0))
         if steady_rate is not None and steady_time is None and rate < steady_rate:
