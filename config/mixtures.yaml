@@ -9,7 +9,7 @@
 # dense large grains on top. Sizes and costs: docs/mixtures.md.
 #   PYTHONPATH=$PWD nohup nice -n 10 snakemake --cores 2 --configfile config/mixtures.yaml \
 #       --keep-going > mixtures.log 2>&1 &
-# `snakemake --cores 1 --configfile config/mixtures.yaml ship_data` packs finished scenes into
+# `snakemake --cores 1 ship_data --configfile config/mixtures.yaml` packs finished scenes into
 # data/mixtures/ (data_dir below; none shipped yet).
 sweep:
   - mixtures:

@@ -5,7 +5,7 @@
 # one seed per LNB and SNB start, 3 seeds per mixed start. config/reference.yaml is its successor
 # (the paper's protocol, 3 seeds everywhere). Read it with
 #   pysegregate.data.load("<scene id>", pysegregate.data.campaign_directory("v1"))
-# Rebuild it from its dumps: snakemake --configfile config/reference-v1.yaml ship_data
+# Rebuild it from its dumps: snakemake ship_data --configfile config/reference-v1.yaml
 # (writes to data_dir). Keys: config/schema/config.schema.yaml.
 sweep: r = 2, then 1.5, then the rest of
 # r = 1.25 (the slowest), after the three r = 1.25 scenes that ran first.

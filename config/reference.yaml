@@ -7,7 +7,7 @@
 #   PYTHONPATH=$PWD nohup nice -n 10 snakemake --cores 2 --configfile config/reference.yaml \
 #       --keep-going > campaign.log 2>&1 &
 # Interrupted? Run the same command again (after `snakemake --unlock ...`): each DEM run resumes
-# from its newest checkpoint. `snakemake --cores 1 --configfile config/reference.yaml ship_data`
+# from its newest checkpoint. `snakemake --cores 1 ship_data --configfile config/reference.yaml`
 # packs every finished scene into data/. Keys: config/schema/config.schema.yaml.
 sweep:
   # the protocol study first: r = 2 and 1.5 from LNB, tilted from rest and with the ramp

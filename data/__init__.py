@@ -2,5 +2,5 @@
 
 ``data/`` holds the current campaign (config/reference.yaml), ``data/v1/`` the first one
 (config/reference-v1.yaml). Read them with :mod:`pysegregate.data`; rebuild them from a campaign's
-``results/`` with ``snakemake --configfile config/reference.yaml ship_data``.
+``results/`` with ``snakemake ship_data --configfile config/reference.yaml``.
 """

@@ -5,7 +5,7 @@
 #                     DEM runs' LAMMPS version, timings and flow outcome);
 #   ship_data         packs every scene whose DEM runs have finished. To rebuild data/ with the
 #                     current reduction code from the dumps in results/:
-#                       snakemake --configfile config/reference.yaml ship_data --forcerun reduce
+#                       snakemake ship_data --configfile config/reference.yaml --forcerun reduce
 
 
 rule fields_from_data:
