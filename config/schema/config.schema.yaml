@@ -168,7 +168,7 @@ properties:
           target:
             description: >
               Fit the centres of mass y_com(t) (default: it predicted held-out DEM scenes best,
-              benchmarks/closures_vs_dem.py), the bulk f_L(y, t), or both.
+              docs/calibration.md), the bulk f_L(y, t), or both.
             type: string
             enum: [f_L, y_com, both]
             default: y_com

@@ -21,7 +21,7 @@ def _calibrate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", required=True, help="output YAML (parameters: ... to merge into a scene, fit: ...)")
     p.add_argument("--target", choices=cal.TARGETS, default=cal.DEFAULT_TARGET,
                    help="fit the bulk f_L(y, t), the centres of mass y_com(t), or both (default "
-                   f"{cal.DEFAULT_TARGET}: it predicted held-out DEM scenes best, benchmarks/closures_vs_dem.py)")
+                   f"{cal.DEFAULT_TARGET}: it predicted held-out DEM scenes best, docs/calibration.md)")
     p.add_argument("--free", nargs="+", metavar="SECTION.KEY",
                    help="fit only these parameters (default: all that the closures use)")
     p.add_argument("--rheology", choices=("dem", "scene"), default="dem",

@@ -50,8 +50,8 @@ PARAMETER_SECTIONS = ("segregation", "diffusion", "rheology")
 TARGETS = {"f_L": ("f_L",), "y_com": ("y_com",), "both": ("f_L", "y_com")}
 DEFAULT_TARGET = "y_com"
 """The default calibration target: held out, it predicted the DEM scenes of the project's first
-campaign best (``benchmarks/closures_vs_dem.py``: mean RMS of y_com_L 0.30 d, against 0.79 d for
-``f_L`` and 0.52 d for ``both``, r = 1.5 and 2, three starts, three closures)."""
+campaign best (pairwise held-out fits, r = 1.5 and 2, three starts, three closures: mean RMS of
+y_com_L 0.30 d, against 0.79 d for ``f_L`` and 0.52 d for ``both``; docs/calibration.md)."""
 
 _NOISE_FLOOR = {"f_L": 1e-4, "y_com": 1e-4}  # (1, d): below DEM resolution
 
