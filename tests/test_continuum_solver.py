@@ -173,7 +173,9 @@ def test_fine_grid():
 
 
 def test_huge_output_interval_lands_on_the_steady_state():
-    scene = load_scene(paper_scene(1.5, 0.25, "lnb", cells=80, t_end=1e9, n_out=2))
+    # the tolerances are pinned: the step count scales as about rtol^(-1/3) (93, 204, 441 steps at
+    # rtol 1e-3, 1e-4, 1e-5, numpy and numba alike), so the bound is 2x the count at rtol 1e-4
+    scene = load_scene(paper_scene(1.5, 0.25, "lnb", cells=80, t_end=1e9, n_out=2, rtol=1e-4, atol=1e-6))
     ds = solve(scene)
     assert_physical(ds, 0.25)
     exact, _ = particle_force_steady(ds.y.values / H, lambda_group(scene), 1.5, 0.25)
