@@ -23,10 +23,14 @@ sweep:
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      tag: base-large, scene: {dem: {run_time: 1200.0, base_diameter: 2.0}}}
   # the rest of the paper's scenes
-  # r = 2 SNB and mixed beds can stay jammed when tilted from rest (2 of 3 mixed seeds, 1 of 3 SNB
-  # seeds, benchmarks/start_from_rest.py): the smallest ramp that started every one of them
-  - {size_ratios: [2.0], initial: [snb, mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
+  # r = 2 SNB and mixed beds can stay jammed when tilted from rest (1 of 3 SNB, 2 of 3 mixed seeds,
+  # benchmarks/start_from_rest.py); SNB starts with the 0.25 sqrt(g d) ramp that started every seed;
+  # with it mixed seed 1 crept and jammed again by t = 50, so the mixed start takes the 1 sqrt(g d)
+  # ramp (which changes nothing measurable from LNB, docs/verdict.md) and ends a jammed run early
+  - {size_ratios: [2.0], initial: [snb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: {dem: {run_time: 1200.0, start: {method: ramp, surface_velocity: 0.25}}}}
+  - {size_ratios: [2.0], initial: [mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
+     scene: {dem: {run_time: 1200.0, start: {method: ramp, surface_velocity: 1.0}, outcome: {end_when_stopped: true}}}}
   - {size_ratios: [1.5], initial: [mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3], scene: *r15}
   - {size_ratios: [1.5], initial: [snb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: {dem: {run_time: 3000.0}}}
