@@ -58,7 +58,7 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     config = valid(read_config("reference.yaml"))
     scenes = build_scenes(config)
     shared = config["scene"]["dem"]
-    own = ("run_time", "start", "base_diameter")  # what a block of the reference config sets
+    own = ("run_time", "start", "base_diameter", "outcome")  # what a block of the reference config sets
     for scene in scenes.values():
         dem = scene["dem"]
         assert {k: v for k, v in dem.items() if k not in own} == {k: v for k, v in shared.items() if k not in own}
