@@ -12,7 +12,7 @@ import statistics
 import time
 from typing import Callable, Mapping, Sequence
 
-__all__ = ["timed", "cpu_median", "base_scene", "flatten", "fit_and_predict", "add_quick", "BASE_MIXTURE"]
+__all__ = ["timed", "cpu_median", "tiny_lnb_results", "base_scene", "flatten", "fit_and_predict", "add_quick", "BASE_MIXTURE"]
 
 #: The scene most benchmarks start from: the paper's r = 1.5, f_L = 0.5, large near base.
 BASE_MIXTURE = {"size_ratio": 1.5, "f_large": 0.5, "initial": "lnb"}
@@ -38,6 +38,22 @@ def cpu_median(funcs: dict, repeats: int) -> dict:
             funcs[name]()
             samples[name].append(time.process_time() - start)
     return {name: statistics.median(values) for name, values in samples.items()}
+
+
+def tiny_lnb_results(prefix: str):
+    """A results folder with one tiny DEM run from LNB (``dem_seed1/``: config/test.yaml's box,
+    r = 2, 40 sqrt(d/g)), in a new temporary folder: the input of the scripts' ``--quick`` modes."""
+    import tempfile
+    from pathlib import Path
+
+    from pysegregate.dem import run_dem
+
+    scene = {"mixture": {"size_ratio": 2.0, "f_large": 0.5, "initial": "lnb"}, "flow": {"angle_deg": 25.0, "height": 6.0},
+             "dem": {"box": {"x": 6.0, "y": 6.0}, "contact": {"kn": 5000.0}, "dt": 1.5e-3, "run_time": 40.0,
+                     "dump_interval": 2.0, "progress_interval": 2.0, "settle": {"max_time": 50.0, "ke_threshold": 1e-4}}}
+    folder = Path(tempfile.mkdtemp(prefix=prefix)) / "quick"
+    run_dem(scene, folder / "dem_seed1")
+    return folder
 
 
 def base_scene(**sections: Mapping) -> dict:

@@ -23,12 +23,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from _common import add_quick
+from _common import add_quick, tiny_lnb_results
 
 from pysegregate.analysis.fields import dataset_scene
 from pysegregate.reduce import reduce_run
@@ -74,17 +73,6 @@ def row(run: Path, columns: int, early: float) -> dict:
             "early": float(np.nanmean(ratio[t <= early])), "late": float(np.nanmean(ratio[last]))}
 
 
-def quick_run(workdir: Path) -> list[Path]:
-    """One tiny DEM run from LNB (config/test.yaml's box, 40 sqrt(d/g))."""
-    from pysegregate.dem import run_dem
-
-    scene = {"mixture": {"size_ratio": 2.0, "f_large": 0.5, "initial": "lnb"}, "flow": {"angle_deg": 25.0, "height": 6.0},
-             "dem": {"box": {"x": 6.0, "y": 6.0}, "contact": {"kn": 5000.0}, "dt": 1.5e-3, "run_time": 40.0,
-                     "dump_interval": 2.0, "progress_interval": 2.0, "settle": {"max_time": 50.0, "ke_threshold": 1e-4}}}
-    run_dem(scene, workdir / "quick" / "dem_seed1")
-    return [workdir / "quick"]
-
-
 def main() -> None:
     """Reduce every run with columns and print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -94,7 +82,7 @@ def main() -> None:
     add_quick(parser, "one tiny DEM run, 3 columns")
     args = parser.parse_args()
     if args.quick:
-        args.folders, args.columns, args.early = quick_run(Path(tempfile.mkdtemp(prefix="plumes-"))), 3, 10.0
+        args.folders, args.columns, args.early = [tiny_lnb_results("plumes-")], 3, 10.0
     runs = [run for folder in args.folders for run in runs_of(folder)]
     if not runs:
         parser.error("no finished DEM run in the folders given (or use --quick)")

@@ -27,12 +27,11 @@ import argparse
 import json
 import math
 import statistics
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from _common import add_quick
+from _common import add_quick, tiny_lnb_results
 
 from pysegregate.analysis import Window
 from pysegregate.analysis.fields import bulk_mask
@@ -104,17 +103,6 @@ def table(results: dict[str, list[dict]]) -> str:
     return "\n".join(lines)
 
 
-def quick_run(workdir: Path) -> dict[str, Path]:
-    """One tiny DEM run (config/test.yaml's box, 40 sqrt(d/g)) as a results folder of one seed."""
-    from pysegregate.dem import run_dem
-
-    scene = {"mixture": {"size_ratio": 2.0, "f_large": 0.5, "initial": "lnb"}, "flow": {"angle_deg": 25.0, "height": 6.0},
-             "dem": {"box": {"x": 6.0, "y": 6.0}, "contact": {"kn": 5000.0}, "dt": 1.5e-3, "run_time": 40.0,
-                     "dump_interval": 2.0, "progress_interval": 2.0, "settle": {"max_time": 50.0, "ke_threshold": 1e-4}}}
-    run_dem(scene, workdir / "quick" / "dem_seed1")
-    return {"quick": workdir / "quick"}
-
-
 def main() -> None:
     """Reduce every seed of every variant and print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -123,7 +111,7 @@ def main() -> None:
     add_quick(parser, "one seed of a tiny DEM run")
     args = parser.parse_args()
     if args.quick:
-        folders = quick_run(Path(tempfile.mkdtemp(prefix="protocol-")))
+        folders = {"quick": tiny_lnb_results("protocol-")}
     else:
         if not args.variants:
             parser.error("give NAME=FOLDER for each variant (or --quick)")

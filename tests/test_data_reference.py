@@ -27,11 +27,12 @@ from test_workflow import read_config, valid
 #: config file -> shipped folder of each campaign
 CAMPAIGNS = {"reference.yaml": data.campaign_directory(), "reference-v1.yaml": data.campaign_directory("v1")}
 SCENES = {config: list(build_scenes(valid(read_config(config)))) for config in CAMPAIGNS}
-SHIPPED = [(folder, sid) for folder in CAMPAIGNS.values() for sid in data.available(folder)]
+LISTED = {folder: data.available(folder) for folder in CAMPAIGNS.values()}  # each listing opens every file
+SHIPPED = [(folder, sid) for folder, ids in LISTED.items() for sid in ids]
 SHIPPED_IDS = [f"{folder.name}/{sid}" for folder, sid in SHIPPED]
-COMPLETE_STARTS = [(folder, ratio) for folder in CAMPAIGNS.values()
-                   for ratio in sorted({sid.split("_")[0] for sid in data.available(folder)})
-                   if all(f"{ratio}_fL0.5_{start}_th25" in data.available(folder) for start in ("lnb", "snb", "mixed"))]
+COMPLETE_STARTS = [(folder, ratio) for folder, ids in LISTED.items()
+                   for ratio in sorted({sid.split("_")[0] for sid in ids})
+                   if all(f"{ratio}_fL0.5_{start}_th25" in ids for start in ("lnb", "snb", "mixed"))]
 TAN_THETA = math.tan(math.radians(25.0))
 # bulk solids fraction of a dense flow of frictional spheres at 25 deg, I ~ 0.1 to 0.4: 0.55 to
 # 0.60 for stiff grains (GDR MiDi 2004, Eur. Phys. J. E 14, 341; Jop et al. 2006); soft contacts
@@ -45,11 +46,11 @@ DOCS = Path(__file__).resolve().parents[1] / "docs" / "reference-data.md"
 
 
 def test_every_scene_of_the_first_campaign_is_shipped():
-    assert sorted(data.available(CAMPAIGNS["reference-v1.yaml"])) == sorted(SCENES["reference-v1.yaml"])
+    assert sorted(LISTED[CAMPAIGNS["reference-v1.yaml"]]) == sorted(SCENES["reference-v1.yaml"])
 
 
 def test_every_shipped_scene_of_the_current_campaign_is_one_of_its_scenes_and_documented():
-    shipped = data.available(CAMPAIGNS["reference.yaml"])
+    shipped = LISTED[CAMPAIGNS["reference.yaml"]]
     assert set(shipped) <= set(SCENES["reference.yaml"])
     docs = DOCS.read_text()
     for sid in shipped:
