@@ -145,8 +145,7 @@ class ChuteProfiles(AnalysisBase):
         size = self._densities.size * self._columns
         count = np.bincount(index, minlength=size).reshape(-1, self._columns)
         total = np.bincount(index, weights=z - self._base_top, minlength=size).reshape(-1, self._columns)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
     def _get_aggregator(self):
         stack = ResultsGroup.ndarray_vstack
