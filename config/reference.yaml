@@ -22,6 +22,13 @@ sweep:
   # the base made of large grains (d_L), against the base of small grains of the same starts
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      tag: base-large, scene: {dem: {run_time: 1200.0, base_diameter: 2.0}}}
+  # the paper's box (20 d x 20 d, settled H ~ 30 d) and the step between (10 d x 10 d, H ~ 30 d),
+  # one seed each: about 8600 and 2200 grains, 2000 sqrt(d/g) of flow (t90 grows about 2.2-fold
+  # from H = 15 to 30 in the model); one rank each, two runs at once
+  - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
+     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 2000.0, box: {x: 20.0, y: 20.0}}}}
+  - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
+     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 2000.0}}}
   # the rest of the paper's scenes
   # r = 2 SNB and mixed beds can stay jammed when tilted from rest (1 of 3 SNB, 2 of 3 mixed seeds,
   # benchmarks/start_from_rest.py); SNB starts with the 0.25 sqrt(g d) ramp that started every seed;

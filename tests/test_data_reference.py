@@ -20,13 +20,14 @@ import yaml
 from pysegregate import data
 from pysegregate.analysis import Window
 from pysegregate.analysis.fields import bulk_mask
-from pysegregate.sweep import build_scenes
+from pysegregate.sweep import build_scenes, scene_seeds
 
 from test_workflow import read_config, valid
 
 #: config file -> shipped folder of each campaign
 CAMPAIGNS = {"reference.yaml": data.campaign_directory(), "reference-v1.yaml": data.campaign_directory("v1")}
 SCENES = {config: list(build_scenes(valid(read_config(config)))) for config in CAMPAIGNS}
+SEEDS = scene_seeds(valid(read_config("reference.yaml")))
 LISTED = {folder: data.available(folder) for folder in CAMPAIGNS.values()}  # each listing opens every file
 SHIPPED = [(folder, sid) for folder, ids in LISTED.items() for sid in ids]
 SHIPPED_IDS = [f"{folder.name}/{sid}" for folder, sid in SHIPPED]
@@ -56,7 +57,13 @@ def test_every_shipped_scene_of_the_current_campaign_is_one_of_its_scenes_and_do
     for sid in shipped:
         assert f"`{sid}`" in docs, f"docs/reference-data.md does not list the shipped scene {sid}"
         n_seeds = int(data.load(sid).attrs["n_seeds"])
-        assert n_seeds >= 3, f"{sid}: the current campaign runs 3 seeds per scene, the file has {n_seeds}"
+        assert n_seeds == len(SEEDS[sid]), f"{sid}: the config runs {len(SEEDS[sid])} seeds, the file has {n_seeds}"
+
+
+def test_the_current_campaign_runs_three_seeds_per_scene_of_the_standard_box():
+    """Only the box-size variants (tags paper-box, tall: one run each, hours of CPU) have fewer."""
+    for sid, seeds in SEEDS.items():
+        assert len(seeds) >= 3 or sid.endswith(("_paper-box", "_tall")), f"{sid}: seeds {seeds}"
 
 
 def last_quarter(ds):

@@ -59,10 +59,15 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     scenes = build_scenes(config)
     shared = config["scene"]["dem"]
     own = ("run_time", "start", "base_diameter", "outcome")  # what a block of the reference config sets
-    for scene in scenes.values():
+    boxes = {"r2_fL0.5_lnb_th25_paper-box": ({"x": 20.0, "y": 20.0}, 30.0),
+             "r2_fL0.5_lnb_th25_tall": (shared["box"], 30.0)}
+    for sid, scene in scenes.items():
         dem = scene["dem"]
-        assert {k: v for k, v in dem.items() if k not in own} == {k: v for k, v in shared.items() if k not in own}
-        assert scene["flow"]["height"] == config["scene"]["flow"]["height"]
+        box, height = boxes.get(sid, (shared["box"], config["scene"]["flow"]["height"]))
+        assert (dem["box"], scene["flow"]["height"]) == (box, height)
+        assert dem.get("seed") == (1 if sid in boxes else None)  # one run each, of seed 1
+        own_here = (*own, "box", "seed")
+        assert {k: v for k, v in dem.items() if k not in own_here} == {k: v for k, v in shared.items() if k not in own_here}
     run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
     # r = 1.25 from LNB segregates slowest and runs longest, at f_L = 0.25 longest of all (its few
     # large grains cross the whole layer); r = 2 is the fastest
@@ -88,8 +93,8 @@ def test_bad_seeds_are_refused_naming_the_key(seeds, words):
 def test_reference_campaign_dag_runs_three_seeds_of_every_scene_and_averages_them(tmp_path):
     proc = snakemake(tmp_path, "-n", "-p", "--cores", "2", configfile="reference.yaml")
     counts = job_counts(proc.stdout)
-    # the 11 scenes and 3 protocol variants, 3 seeds each
-    assert (counts["scene_file"], counts.get("dem", 0), counts["dem_seed"], counts["reduce"]) == (14, 0, 42, 14)
+    # the 11 scenes and 3 protocol variants, 3 seeds each; the two box variants, one run each
+    assert (counts["scene_file"], counts.get("dem", 0), counts["dem_seed"], counts["reduce"]) == (16, 2, 42, 16)
     reduce_cmd = re.search(rf"pysegregate reduce (.*?) --settings results/{MIXED}/", proc.stdout).group(1)
     assert reduce_cmd.split() == [f"results/{MIXED}/dem_seed{k}" for k in (1, 2, 3)]
     # the DEM runs start in sweep order: the protocol study (r = 2, then 1.5, from LNB) first
