@@ -29,6 +29,8 @@ Outputs in ``--output``: ``verdict.csv`` (every row), ``verdict.md`` (the table)
     python benchmarks/verdict.py --campaign v1 -o verdict-v1/       # the first campaign (data/v1)
     python benchmarks/verdict.py results/*/fields.nc -o verdict/    # other fields files
     python benchmarks/verdict.py --closures particle_force linear_shear asymmetric --targets y_com f_L -o out/
+    python benchmarks/verdict.py data/r2_fL0.5_{lnb,snb,mixed}_th25.nc data/r2_fL0.5_lnb_th25_paper-box.nc \
+        --predict r2_fL0.5_lnb_th25_paper-box -o box/     # fitted on the three others
     python benchmarks/verdict.py --quick -o /tmp/verdict            # seconds
 """
 
@@ -135,7 +137,9 @@ def rows_of(files: dict, args) -> tuple[list[dict], dict]:
     ratio = {name: float(dataset_scene(ds).mixture.size_ratio) for name, ds in meta.items()}
     rows, predictions = [], {}
     for name, fields in meta.items():
-        peers = [p for p in files if p != name and ratio[p] == ratio[name]]
+        if args.predict and name not in args.predict:
+            continue
+        peers = [p for p in files if p != name and ratio[p] == ratio[name] and p not in args.predict]
         base = {"scene": name, "size_ratio": ratio[name], "separation": separation(fields),
                 "seed_noise": seed_noise(fields), "n_seeds": int(fields.attrs.get("n_seeds", 1))}
         cases = [(c, k, t) for c in args.closures for k in args.kinematics for t in args.targets] if peers else []
@@ -214,6 +218,8 @@ def main() -> None:
     parser.add_argument("--kinematics", nargs="+", choices=KINEMATICS, default=list(KINEMATICS))
     parser.add_argument("--closures", nargs="+", choices=CLOSURES, default=["particle_force"])
     parser.add_argument("--targets", nargs="+", choices=("y_com", "f_L", "both"), default=["y_com"])
+    parser.add_argument("--predict", nargs="+", default=[], metavar="SCENE",
+                        help="predict only these scenes (names as in the table), each from the other files of its size ratio")
     parser.add_argument("--no-literature", dest="literature", action="store_false", help="leave out the literature row")
     parser.add_argument("--cells", type=int, default=50, help="continuum cells (50: y_com error ~0.01 d)")
     parser.add_argument("--figures", action="store_true", help="one y_com figure per scene in OUTPUT/figures")
@@ -230,6 +236,8 @@ def main() -> None:
         files, args.kinematics, args.cells, args.literature = {n: files[n] for n in same}, ["quasi_steady"], 20, False
     if not files:
         raise SystemExit("no fields: no reference data shipped and no files given")
+    if unknown := sorted(set(args.predict) - set(files)):
+        raise SystemExit(f"--predict: no fields for {', '.join(unknown)} (scenes: {', '.join(files)})")
     rows, out = rows_of(files, args)
     args.output.mkdir(parents=True, exist_ok=True)
     _write_csv(rows, args.output / "verdict.csv")

@@ -52,3 +52,21 @@ def test_quick_mode_runs_and_reports(script, tmp_path):
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     assert words in done.stdout, done.stdout[-2000:]
+
+
+def run_verdict(tmp_path, *args):
+    return subprocess.run([sys.executable, str(BENCHMARKS / "verdict.py"), *args, "-o", str(tmp_path / "v")],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=600)
+
+
+def test_verdict_predicts_only_the_named_scenes_from_the_others(tmp_path):
+    from pysegregate import data
+
+    files = [str(data.path(f"r2_fL0.5_{start}_th25", data.campaign_directory("v1"))) for start in ("snb", "mixed")]
+    done = run_verdict(tmp_path, *files, "--predict", "r2_fL0.5_mixed_th25", "--kinematics", "quasi_steady",
+                       "--cells", "20", "--no-literature")
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = (tmp_path / "v" / "verdict.csv").read_text().splitlines()[1:]
+    assert len(rows) == 1 and rows[0].startswith("r2_fL0.5_mixed_th25,") and ",r2_fL0.5_snb_th25," in rows[0]
+    wrong = run_verdict(tmp_path, *files, "--predict", "r2_fL0.5_lnb_th25")
+    assert wrong.returncode != 0 and "--predict: no fields for r2_fL0.5_lnb_th25" in wrong.stderr
