@@ -56,6 +56,15 @@ def tiny_lnb_results(prefix: str):
     return folder
 
 
+def finished_runs(folder) -> list:
+    """The finished DEM runs of a results folder (its ``dem_seed*/`` or ``dem/``), or the folder itself."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    runs = sorted(p.parent for p in folder.glob("dem*/metadata.json"))
+    return runs or ([folder] if (folder / "metadata.json").is_file() else [])
+
+
 def base_scene(**sections: Mapping) -> dict:
     """The dict form of the base scene (:data:`BASE_MIXTURE`, 25 deg, H = 30 d) with sections set.
 

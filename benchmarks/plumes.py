@@ -27,16 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import add_quick, tiny_lnb_results
+from _common import add_quick, finished_runs, tiny_lnb_results
 
 from pysegregate.analysis.fields import dataset_scene
 from pysegregate.reduce import reduce_run
-
-
-def runs_of(folder: Path) -> list[Path]:
-    """The finished DEM runs of a results folder (its dem_seed*/ or dem/), or the folder itself."""
-    runs = sorted(p.parent for p in folder.glob("dem*/metadata.json"))
-    return runs or ([folder] if (folder / "metadata.json").is_file() else [])
 
 
 def plume_series(run: Path, columns: int) -> dict:
@@ -83,7 +77,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.quick:
         args.folders, args.columns, args.early = [tiny_lnb_results("plumes-")], 3, 10.0
-    runs = [run for folder in args.folders for run in runs_of(folder)]
+    runs = [run for folder in args.folders for run in finished_runs(folder)]
     if not runs:
         parser.error("no finished DEM run in the folders given (or use --quick)")
     print(f"{args.columns} columns along x; ratio = spread of y_com_L across them / grain-number noise")

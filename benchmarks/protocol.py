@@ -1,7 +1,7 @@
 """The start of the flow, seed by seed: tilted from rest, with a velocity ramp, on a base of large grains.
 
 Each variant is given as NAME=FOLDER, a scene's results folder with one DEM run per seed
-(``dem_seed<k>/``, as the workflow writes them). Every seed is reduced on its own
+(``dem_seed<k>/``, as the workflow writes them; ``dem/`` for a single run). Every seed is reduced on its own
 (:func:`pysegregate.reduce.reduce_run`) and gives:
 
 * ``U_peak`` and ``t_peak``: the largest bulk velocity U (mass-weighted mean u_x of the flowing
@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import add_quick, tiny_lnb_results
+from _common import add_quick, finished_runs, tiny_lnb_results
 
 from pysegregate.analysis import Window
 from pysegregate.analysis.fields import bulk_mask
@@ -118,10 +118,10 @@ def main() -> None:
         folders = dict(v.split("=", 1) for v in args.variants)
     results = {}
     for name, folder in folders.items():
-        runs = sorted(Path(folder).glob("dem_seed*/metadata.json"))
+        runs = finished_runs(folder)
         if not runs:
-            raise SystemExit(f"{name}: no finished DEM run (dem_seed*/metadata.json) in {folder}")
-        results[name] = [seed_row(meta.parent) for meta in runs]
+            raise SystemExit(f"{name}: no finished DEM run (dem_seed*/ or dem/ with metadata.json) in {folder}")
+        results[name] = [seed_row(run) for run in runs]
     print(table(results))
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
