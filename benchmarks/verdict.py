@@ -74,7 +74,7 @@ def reference_files(args) -> dict[str, Path]:
 def tag(name: str, fields) -> str | None:
     """The tag of a scene id (``r2_fL0.5_lnb_th25_ramp`` -> ``ramp``), None for an untagged one."""
     scene = dataset_scene(fields)
-    base = scene_id(scene.mixture.size_ratio, scene.mixture.f_large, scene.mixture.initial, scene.flow.angle_deg)
+    base = scene_id(scene.mixture.size_ratio, scene.mixture.f_large, scene.mixture.start, scene.flow.angle_deg)
     return name[len(base) + 1:] or None if name.startswith(base) else None
 
 

@@ -70,3 +70,19 @@ def test_verdict_predicts_only_the_named_scenes_from_the_others(tmp_path):
     assert len(rows) == 1 and rows[0].startswith("r2_fL0.5_mixed_th25,") and ",r2_fL0.5_snb_th25," in rows[0]
     wrong = run_verdict(tmp_path, *files, "--predict", "r2_fL0.5_lnb_th25")
     assert wrong.returncode != 0 and "--predict: no fields for r2_fL0.5_lnb_th25" in wrong.stderr
+
+
+def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
+    sys.path.insert(0, str(BENCHMARKS))
+    try:
+        import verdict
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+    from pysegregate import data
+    from pysegregate.io import read_netcdf
+
+    for sid in data.available():
+        expected = sid.split("_th25")[1].lstrip("_") or None
+        assert verdict.tag(sid, read_netcdf(data.path(sid))) == expected, sid
+    args = verdict.argparse.Namespace(fields=[], data_dir=None, campaign=None, tags=False)
+    assert all(verdict.tag(sid, read_netcdf(p)) is None for sid, p in verdict.reference_files(args).items())
