@@ -3,7 +3,8 @@
 Two campaigns are shipped: the first (config/reference-v1.yaml, data/v1/) is complete, and a
 missing file is a failure; the current one (config/reference.yaml, data/) ships its scenes as they
 finish, and every shipped file must be a scene of its config, listed in docs/reference-data.md.
-Every scene must be steady (pysegregate.data.steady_state),
+Every scene must be steady (pysegregate.data.steady_state) - except a run shipped as far as it
+went (it ends before its config's run_time), which the docs must mark "not steady" -,
 segregated the right way, with a bulk solids fraction and an effective friction that a steady
 chute flow at 25 degrees must have; the three starts of a size ratio, where all three are
 shipped, must reach the same steady state within the seed-to-seed noise measured on the mixed
@@ -26,11 +27,23 @@ from test_workflow import read_config, valid
 
 #: config file -> shipped folder of each campaign
 CAMPAIGNS = {"reference.yaml": data.campaign_directory(), "reference-v1.yaml": data.campaign_directory("v1")}
-SCENES = {config: list(build_scenes(valid(read_config(config)))) for config in CAMPAIGNS}
+SCENES = {config: build_scenes(valid(read_config(config))) for config in CAMPAIGNS}
 SEEDS = scene_seeds(valid(read_config("reference.yaml")))
 LISTED = {folder: data.available(folder) for folder in CAMPAIGNS.values()}  # each listing opens every file
 SHIPPED = [(folder, sid) for folder, ids in LISTED.items() for sid in ids]
 SHIPPED_IDS = [f"{folder.name}/{sid}" for folder, sid in SHIPPED]
+
+
+def partial(folder, sid) -> bool:
+    """A current-campaign file that ends before its config's run_time: shipped as far as it went."""
+    if folder != CAMPAIGNS["reference.yaml"]:
+        return False
+    run_time = SCENES["reference.yaml"][sid]["dem"]["run_time"]
+    return float(data.load(sid, folder)["time"][-1]) < run_time
+
+
+FINISHED = [(folder, sid) for folder, sid in SHIPPED if not partial(folder, sid)]
+FINISHED_IDS = [f"{folder.name}/{sid}" for folder, sid in FINISHED]
 COMPLETE_STARTS = [(folder, ratio) for folder, ids in LISTED.items()
                    for ratio in sorted({sid.split("_")[0] for sid in ids})
                    if all(f"{ratio}_fL0.5_{start}_th25" in ids for start in ("lnb", "snb", "mixed"))]
@@ -73,12 +86,18 @@ def last_quarter(ds):
 @pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
 def test_each_scene_ran_until_steady(folder, sid):
     state = data.steady_state(data.load(sid, folder))
+    if partial(folder, sid):
+        # shipped as far as it went: documented as such, and honestly not steady yet
+        row = next(line for line in DOCS.read_text().splitlines() if line.startswith(f"| `{sid}`"))
+        assert "not steady" in row, f"{sid} ends before its run_time; its docs row must say 'not steady'"
+        assert not state.steady, f"{sid} is steady already: ship it as a finished run"
+        return
     assert state.flowing, f"{sid}: the flow did not keep flowing"
     assert state.levelled, (f"{sid}: y_com_L still drifts by {state.drift:.3f} d between the last two quarters "
                             f"(2 sem = {2 * state.drift_sem:.3f} d, 5 % of the change = {0.05 * abs(state.total_change):.3f} d)")
 
 
-@pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
+@pytest.mark.parametrize(("folder", "sid"), FINISHED, ids=FINISHED_IDS)
 def test_large_grains_end_above_small_ones(folder, sid):
     end = last_quarter(data.load(sid, folder))
     gap = end["y_com_L"] - end["y_com_S"]
@@ -87,7 +106,7 @@ def test_large_grains_end_above_small_ones(folder, sid):
     assert float(gap.mean()) > 10 * float(gap.std()) / math.sqrt(gap.size)
 
 
-@pytest.mark.parametrize(("folder", "sid"), SHIPPED, ids=SHIPPED_IDS)
+@pytest.mark.parametrize(("folder", "sid"), FINISHED, ids=FINISHED_IDS)
 def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(folder, sid):
     ds = data.load(sid, folder)
     end = last_quarter(ds)
