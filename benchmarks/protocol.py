@@ -13,11 +13,14 @@ Each variant is given as NAME=FOLDER, a scene's results folder with one DEM run 
   slip u_x of the lowest bin (``u_base``), the bulk-mean shear rate, solids fraction and
   inertial number (bins of the bulk window, :func:`pysegregate.analysis.fields.bulk_mask`).
 
-The table gives each quantity's mean over the seeds and their standard deviation (the
-seed-to-seed spread of one run), and with ``--json`` writes every seed's row.
+With ``--until T`` every run is read up to t = T only (the last quarter is then that of
+[0, T]), so that variants run for different times compare over the same time. The table gives
+each quantity's mean over the seeds and their standard deviation (the seed-to-seed spread of one
+run), and with ``--json`` writes every seed's row.
 
     python benchmarks/protocol.py rest=results/r2_fL0.5_lnb_th25 ramp=results/r2_fL0.5_lnb_th25_ramp \\
         base-large=results/r2_fL0.5_lnb_th25_base-large
+    python benchmarks/protocol.py rest=results/r1.5_fL0.5_lnb_th25 ramp=results/r1.5_fL0.5_lnb_th25_ramp --until 2000
     python benchmarks/protocol.py --quick      # seconds: one tiny DEM run (the test config's box)
 """
 
@@ -48,12 +51,14 @@ def last_quarter(values: np.ndarray) -> np.ndarray:
     return values[3 * len(values) // 4:]
 
 
-def seed_row(run: Path) -> dict:
-    """The quantities of one DEM run (see the module notes)."""
+def seed_row(run: Path, until: float = math.inf) -> dict:
+    """The quantities of one DEM run (see the module notes), from its first ``until`` sqrt(d/g)."""
     history = read_history(run)
     t_hist, u_hist = np.asarray(history["time"]), np.asarray(history["u_x"])
+    t_hist, u_hist = t_hist[t_hist <= until], u_hist[t_hist <= until]
     peak = int(np.argmax(u_hist))
     ds = reduce_run(run)
+    ds = ds.sel(time=ds.time <= until)
     time = ds.time.values
     y_l, y_s = ds["y_com_L"].values, ds["y_com_S"].values
     steady = float(last_quarter(y_l).mean())
@@ -108,6 +113,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("variants", nargs="*", metavar="NAME=FOLDER")
     parser.add_argument("--json", type=Path, help="write every seed's row to this file")
+    parser.add_argument("--until", type=float, default=math.inf, metavar="T",
+                        help="use each run up to t = T only (variants of different lengths compared over the same time)")
     add_quick(parser, "one seed of a tiny DEM run")
     args = parser.parse_args()
     if args.quick:
@@ -121,7 +128,7 @@ def main() -> None:
         runs = finished_runs(folder)
         if not runs:
             raise SystemExit(f"{name}: no finished DEM run (dem_seed*/ or dem/ with metadata.json) in {folder}")
-        results[name] = [seed_row(run) for run in runs]
+        results[name] = [seed_row(run, args.until) for run in runs]
     print(table(results))
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))

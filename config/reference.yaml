@@ -16,7 +16,9 @@ sweep:
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      tag: ramp, scene: {dem: {run_time: 1200.0, start: {method: ramp}}}}
   - {size_ratios: [1.5], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
-     scene: &r15 {dem: {run_time: 2000.0}}}
+     scene: &r15 {dem: {run_time: 3000.0}}}
+  # (the r = 1.5 LNB mean still rose 0.43 d between the last two quarters of 2000 sqrt(d/g): 3000;
+  # the ramp variant compares with the first 2000 of the rest runs, benchmarks/protocol.py --until)
   - {size_ratios: [1.5], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      tag: ramp, scene: {dem: {run_time: 2000.0, start: {method: ramp}}}}
   # the base made of large grains (d_L), against the base of small grains of the same starts

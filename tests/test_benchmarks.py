@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
@@ -86,3 +87,22 @@ def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
         assert verdict.tag(sid, read_netcdf(data.path(sid))) == expected, sid
     args = verdict.argparse.Namespace(fields=[], data_dir=None, campaign=None, tags=False)
     assert all(verdict.tag(sid, read_netcdf(p)) is None for sid, p in verdict.reference_files(args).items())
+
+
+def test_protocol_until_reads_each_run_up_to_that_time():
+    sys.path.insert(0, str(BENCHMARKS))
+    try:
+        import protocol
+        from _common import tiny_lnb_results
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+    from pysegregate.dem.outcome import read_history
+
+    run = tiny_lnb_results("until-") / "dem_seed1"
+    history = read_history(run)
+    t, u = (np.asarray(history[k]) for k in ("time", "u_x"))
+    whole, half = protocol.seed_row(run), protocol.seed_row(run, until=20.0)
+    kept = u[t <= 20.0]
+    assert half["t_peak"] <= 20.0 and half["U_peak"] == pytest.approx(kept.max())
+    assert half["U_end"] == pytest.approx(kept[3 * len(kept) // 4:].mean())
+    assert whole["U_end"] == pytest.approx(u[3 * len(u) // 4:].mean()) and whole["U_end"] != half["U_end"]
