@@ -2,8 +2,9 @@
 # f_L = 0.5; r = 1.25 from LNB at f_L = 0.25 and 0.75; 25 deg) in a 10 d x 10 d x 15 d box, with the
 # paper's protocol (settled to KE < 1e-6 m g d, flow started by tilting only, where the bed
 # flows so) and 3 seeds each;
-# plus two tagged variants that test the protocol: `ramp` (the old start, a velocity ramp at the
-# tilt) and `base-large` (a base of large grains). Sizes and costs: docs/performance.md.
+# plus tagged variants of the LNB start: `ramp` (the old start, a velocity ramp at the tilt) and
+# `base-large` (a base of large grains) test the protocol; `paper-box` (20 d x 20 d, H ~ 30 d) and
+# `tall` (10 d x 10 d, H ~ 30 d), one seed each, the box. Sizes and costs: docs/performance.md.
 #   PYTHONPATH=$PWD nohup nice -n 10 snakemake --cores 2 --configfile config/reference.yaml \
 #       --keep-going > campaign.log 2>&1 &
 # Interrupted? Run the same command again (after `snakemake --unlock ...`): each DEM run resumes
