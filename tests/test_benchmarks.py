@@ -73,12 +73,19 @@ def test_verdict_predicts_only_the_named_scenes_from_the_others(tmp_path):
     assert wrong.returncode != 0 and "--predict: no fields for r2_fL0.5_lnb_th25" in wrong.stderr
 
 
-def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
+def benchmark_module(name):
+    """Import a benchmark script (and its _common) as a module."""
+    import importlib
+
     sys.path.insert(0, str(BENCHMARKS))
     try:
-        import verdict
+        return importlib.import_module(name)
     finally:
         sys.path.remove(str(BENCHMARKS))
+
+
+def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
+    verdict = benchmark_module("verdict")
     from pysegregate import data
     from pysegregate.io import read_netcdf
 
@@ -90,15 +97,10 @@ def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
 
 
 def test_protocol_until_reads_each_run_up_to_that_time():
-    sys.path.insert(0, str(BENCHMARKS))
-    try:
-        import protocol
-        from _common import tiny_lnb_results
-    finally:
-        sys.path.remove(str(BENCHMARKS))
+    protocol = benchmark_module("protocol")
     from pysegregate.dem.outcome import read_history
 
-    run = tiny_lnb_results("until-") / "dem_seed1"
+    run = benchmark_module("_common").tiny_lnb_results("until-") / "dem_seed1"
     history = read_history(run)
     t, u = (np.asarray(history[k]) for k in ("time", "u_x"))
     whole, half = protocol.seed_row(run), protocol.seed_row(run, until=20.0)

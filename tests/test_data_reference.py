@@ -36,13 +36,14 @@ SHIPPED = [(folder, sid) for folder, ids in LISTED.items() for sid in ids]
 SHIPPED_IDS = [f"{folder.name}/{sid}" for folder, sid in SHIPPED]
 
 
+#: current-campaign scenes whose docs row says "not steady" (a run shipped as far as it went, or
+#: one that did not level off in its run_time; one run of a costly box variant, say)
+NOT_STEADY = {line.split("`")[1] for line in DOCS.read_text().splitlines()
+              if line.startswith("| `") and "not steady" in line.split("|")[2]}
+
+
 def documented_not_steady(folder, sid) -> bool:
-    """A current-campaign file whose docs row says "not steady" (a run shipped as far as it went,
-    or one that did not level off in its run_time; one run of a costly box variant, say)."""
-    if folder != CAMPAIGNS["reference.yaml"]:
-        return False
-    rows = [line for line in DOCS.read_text().splitlines() if line.startswith(f"| `{sid}`")]
-    return bool(rows) and "not steady" in rows[0]
+    return folder == CAMPAIGNS["reference.yaml"] and sid in NOT_STEADY
 
 
 FINISHED = [(folder, sid) for folder, sid in SHIPPED if not documented_not_steady(folder, sid)]

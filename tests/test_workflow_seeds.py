@@ -58,7 +58,8 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     config = valid(read_config("reference.yaml"))
     scenes = build_scenes(config)
     shared = config["scene"]["dem"]
-    own = ("run_time", "start", "base_diameter", "outcome")  # what a block of the reference config sets
+    # what a block of the reference config sets (box and seed asserted below)
+    own = ("run_time", "start", "base_diameter", "outcome", "box", "seed")
     boxes = {"r2_fL0.5_lnb_th25_paper-box": ({"x": 20.0, "y": 20.0}, 30.0),
              "r2_fL0.5_lnb_th25_tall": (shared["box"], 30.0)}
     for sid, scene in scenes.items():
@@ -66,8 +67,7 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
         box, height = boxes.get(sid, (shared["box"], config["scene"]["flow"]["height"]))
         assert (dem["box"], scene["flow"]["height"]) == (box, height)
         assert dem.get("seed") == (1 if sid in boxes else None)  # one run each, of seed 1
-        own_here = (*own, "box", "seed")
-        assert {k: v for k, v in dem.items() if k not in own_here} == {k: v for k, v in shared.items() if k not in own_here}
+        assert {k: v for k, v in dem.items() if k not in own} == {k: v for k, v in shared.items() if k not in own}
     run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
     # r = 1.25 from LNB segregates slowest and runs longest, at f_L = 0.25 longest of all (its few
     # large grains cross the whole layer); r = 2 is the fastest
