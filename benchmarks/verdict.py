@@ -1,8 +1,10 @@
 """The paper's verdict on the reference DEM data, one protocol: held-out predictions against the seed noise.
 
 Every scene (default: the untagged scenes of the shipped reference data, ``pysegregate.data``) is
-predicted by a model calibrated jointly on the OTHER scenes of its size ratio (``calibrate`` on
-y_com by default; I0 matched to the DEM's inertial number), for each kinematics:
+predicted by a model calibrated jointly on the OTHER scenes of its group (``calibrate`` on y_com
+by default; I0 matched to the DEM's inertial number), for each kinematics. A group is a size ratio
+for the paper's mixtures (two sizes of equal density), and the species' diameters and densities
+for any other mixture (``--campaign mixtures``: the starts of one mixture predict each other).
 
 * ``quasi_steady``: the paper's model, the steady mu(I) flow at every instant;
 * ``transient``: the 1-D momentum balance from rest, coupled both ways;
@@ -15,10 +17,12 @@ shear-rate diffusion) with constants from the literature, since the paper's own 
 be read: alpha0(r) of Jing et al. (2021, the package's size-ratio form), c = 3 (Stokes), b = 0.042
 (Utter & Behringer 2004); only I0 is matched to the DEM's inertial number, as in every fit.
 
-Each prediction is compared with the DEM (``pysegregate.analysis.compare``: RMS over time of
-y_com_L). Beside it: the DEM's steady separation Delta = y_com_L - y_com_S (mean of the last 10 %)
-and its noise floor, the seed-to-seed RMS of y_com_L (sigma_seed: the RMS over time of the
-standard deviation across seeds, sem sqrt(n)). A scene FAILS when its held-out RMS exceeds both
+Each prediction is compared with the DEM (``pysegregate.analysis.compare``) on the species that
+ends on top (the large grains of the paper's mixtures): the RMS over time of its y_com. Beside it:
+the DEM's steady separation Delta = y_com(top) - y_com(bottom), the species ending highest and
+lowest (means of the last 10 %; y_com_L - y_com_S for two sizes), and its noise floor, the
+seed-to-seed RMS of the top species' y_com (sigma_seed: the RMS over time of the standard
+deviation across seeds, sem sqrt(n)). A scene FAILS when its held-out RMS exceeds both
 ``FAIL_FRACTION`` (10 %) of Delta and ``NOISE_MULTIPLE`` (3) sigma_seed: a miss larger than the
 criterion of the paper's figures and than the DEM's own run-to-run scatter.
 
@@ -27,6 +31,7 @@ Outputs in ``--output``: ``verdict.csv`` (every row), ``verdict.md`` (the table)
 
     python benchmarks/verdict.py -o verdict/                        # the shipped reference data
     python benchmarks/verdict.py --campaign v1 -o verdict-v1/       # the first campaign (data/v1)
+    python benchmarks/verdict.py --campaign mixtures -o verdict-mixtures/   # N species (data/mixtures)
     python benchmarks/verdict.py results/*/fields.nc -o verdict/    # other fields files
     python benchmarks/verdict.py --closures particle_force linear_shear asymmetric --targets y_com f_L -o out/
     python benchmarks/verdict.py data/r2_fL0.5_{lnb,snb,mixed}_th25.nc data/r2_fL0.5_lnb_th25_paper-box.nc \
@@ -49,9 +54,8 @@ from pysegregate import data, load_scene, solve
 from pysegregate.analysis import Window, calibrate, com_figure, compare, model_scene, save_figure
 from pysegregate.analysis.calibration import IdentifiabilityError, dem_inertial_number, oracle_kinematics
 from pysegregate.analysis.calibration.problem import rheology_matching
-from pysegregate.analysis.fields import dataset_scene
+from pysegregate.analysis.fields import com_seed_spread, dataset_scene, with_species
 from pysegregate.io import atomic_path, read_netcdf
-from pysegregate.sweep import scene_id
 
 KINEMATICS = ("quasi_steady", "transient", "dem")
 CLOSURES = {"particle_force": {"model": "particle_force"}, "linear_shear": {"model": "linear_shear"},
@@ -72,25 +76,35 @@ def reference_files(args) -> dict[str, Path]:
 
 
 def tag(name: str, fields) -> str | None:
-    """The tag of a scene id (``r2_fL0.5_lnb_th25_ramp`` -> ``ramp``), None for an untagged one."""
-    scene = dataset_scene(fields)
-    base = scene_id(scene.mixture.size_ratio, scene.mixture.f_large, scene.mixture.start, scene.flow.angle_deg)
-    return name[len(base) + 1:] or None if name.startswith(base) else None
+    """The tag of a scene id, what follows its angle (``r2_fL0.5_lnb_th25_ramp`` -> ``ramp``); None if untagged."""
+    return name.partition(f"_th{dataset_scene(fields).flow.angle_deg:g}")[2][1:] or None
 
 
-def seed_noise(fields) -> float:
-    """sigma_seed of y_com_L: RMS over time of its standard deviation across seeds (NaN for one seed)."""
-    seeds = int(fields.attrs.get("n_seeds", 1))
-    if seeds < 2 or "y_com_L_sem" not in fields:
-        return math.nan
-    return float(np.sqrt(np.nanmean(fields["y_com_L_sem"].values ** 2 * seeds)))
+def group(fields) -> str:
+    """What a scene shares with the scenes that predict it: the size ratio of two sizes of equal
+    density (``2``), else the species' diameters and densities (``1 : 2, density 1 : 3``)."""
+    mixture = dataset_scene(fields).mixture
+    if mixture.is_binary:
+        return f"{mixture.size_ratio:g}"
+    return (" : ".join(f"{d:g}" for d in mixture.diameters) + ", density "
+            + " : ".join(f"{rho:g}" for rho in mixture.densities))
 
 
-def separation(fields) -> float:
-    """The DEM's steady y_com_L - y_com_S: mean over the last 10 % of the run."""
-    t = fields["time"].values
-    late = t >= t[-1] - 0.1 * (t[-1] - t[0])
-    return float(np.mean(fields["y_com_L"].values[late] - fields["y_com_S"].values[late]))
+def steady_ends(fields) -> tuple[str, str, float]:
+    """The species ending highest and lowest (mean y_com over the last 10 % of the run) and the
+    separation Delta between them, in d."""
+    ds = with_species(fields)
+    t = ds["time"].values
+    steady = ds["y_com"].values[t >= t[-1] - 0.1 * (t[-1] - t[0])].mean(axis=0)
+    names = [str(n) for n in ds["species"].values]
+    top, bottom = int(np.argmax(steady)), int(np.argmin(steady))
+    return names[top], names[bottom], float(steady[top] - steady[bottom])
+
+
+def seed_noise(fields, species: str) -> float:
+    """sigma_seed of a species' y_com: RMS over time of its standard deviation across seeds (NaN for one seed)."""
+    spread = com_seed_spread(fields, species)
+    return math.nan if spread is None else float(np.sqrt(np.nanmean(spread ** 2)))
 
 
 def template(closure: str, kinematics: str, cells: int) -> dict:
@@ -123,25 +137,28 @@ def literature(files: dict, name: str, cells: int) -> tuple[dict, object]:
 
 
 def judged(fields, prediction) -> dict:
-    """RMS of y_com_L, the t90 ratio, and the verdict against the separation and the noise."""
+    """RMS of the top species' y_com, its t90 ratio, and the verdict against the separation and the noise;
+    the RMS of every species' f in the bulk."""
     m = compare(fields, prediction, Window())
-    delta, noise, rms = separation(fields), seed_noise(fields), m["rms_y_com_L"]
-    fails = rms > FAIL_FRACTION * abs(delta) and not rms <= NOISE_MULTIPLE * noise
-    return {"rms_y_com_L": rms, "rms_over_separation": rms / abs(delta), "rms_over_noise": rms / noise,
-            "t90_ratio": m["t90"]["ratio"], "rms_f_L": m["rms_f_L_bulk_overall"], "fails": bool(fails)}
+    top, _, delta = steady_ends(fields)
+    noise, rms = seed_noise(fields, top), m["rms_y_com"][top]
+    fails = rms > FAIL_FRACTION * delta and not rms <= NOISE_MULTIPLE * noise
+    return {"rms_y_com": rms, "rms_over_separation": rms / delta, "rms_over_noise": rms / noise,
+            "t90_ratio": m["t90"]["ratio"], "rms_f": m["rms_f_bulk_overall"], "fails": bool(fails)}
 
 
 def rows_of(files: dict, args) -> tuple[list[dict], dict]:
     """Every scene x closure x kinematics x target, and the literature row; and the predictions."""
     meta = {name: read_netcdf(path) for name, path in files.items()}
-    ratio = {name: float(dataset_scene(ds).mixture.size_ratio) for name, ds in meta.items()}
+    groups = {name: group(ds) for name, ds in meta.items()}
     rows, predictions = [], {}
     for name, fields in meta.items():
         if args.predict and name not in args.predict:
             continue
-        peers = [p for p in files if p != name and ratio[p] == ratio[name] and p not in args.predict]
-        base = {"scene": name, "size_ratio": ratio[name], "separation": separation(fields),
-                "seed_noise": seed_noise(fields), "n_seeds": int(fields.attrs.get("n_seeds", 1))}
+        peers = [p for p in files if p != name and groups[p] == groups[name] and p not in args.predict]
+        top, bottom, delta = steady_ends(fields)
+        base = {"scene": name, "group": groups[name], "top": top, "bottom": bottom, "separation": delta,
+                "seed_noise": seed_noise(fields, top), "n_seeds": int(fields.attrs.get("n_seeds", 1))}
         cases = [(c, k, t) for c in args.closures for k in args.kinematics for t in args.targets] if peers else []
         for closure, kinematics, target in cases:
             clock = time.perf_counter()
@@ -163,14 +180,14 @@ def rows_of(files: dict, args) -> tuple[list[dict], dict]:
 
 
 def _line(row: dict) -> str:
-    keys = ("scene", "closure", "kinematics", "target", "rms_y_com_L", "separation", "seed_noise", "t90_ratio", "fails",
+    keys = ("scene", "closure", "kinematics", "target", "rms_y_com", "separation", "seed_noise", "t90_ratio", "fails",
             "error")
     return " | ".join(f"{row[k]:.3g}" if isinstance(row.get(k), float) else str(row.get(k, "-")) for k in keys)
 
 
 def markdown(rows: list[dict]) -> str:
-    """One line per scene: Delta, sigma_seed, and the held-out RMS of y_com_L per kinematics (target y_com,
-    particle force first), failures in bold; then the count of failures per size ratio and kinematics."""
+    """One line per scene: Delta, sigma_seed, and the held-out RMS of the top species' y_com per kinematics
+    (target y_com, particle force first), failures in bold; then the count of failures per group and kinematics."""
     columns = list(dict.fromkeys((r["closure"], r["kinematics"], r["target"]) for r in rows))
     head = " | ".join(f"{k}{' (oracle)' if k == 'dem' else ''}, {c}, {t}" for c, k, t in columns)
     lines = [f"| scene | Delta (d) | sigma_seed (d) | {head} |", "|---|---|---|" + "---|" * len(columns)]
@@ -182,21 +199,21 @@ def markdown(rows: list[dict]) -> str:
         values = []
         for key in columns:
             r = cells.get(key)
-            if r is None or "rms_y_com_L" not in r:
+            if r is None or "rms_y_com" not in r:
                 values.append("-" if r is None else "error")
                 continue
-            text = f"{r['rms_y_com_L']:.2f} ({r['t90_ratio']:.2f})" if r["t90_ratio"] else f"{r['rms_y_com_L']:.2f}"
+            text = f"{r['rms_y_com']:.2f} ({r['t90_ratio']:.2f})" if r["t90_ratio"] else f"{r['rms_y_com']:.2f}"
             values.append(f"**{text}**" if r["fails"] else text)
         lines.append(f"| {scene} | {first['separation']:.2f} | {first['seed_noise']:.3f} | " + " | ".join(values) + " |")
-    lines += ["", "| size ratio | " + " | ".join(f"{k}, {c}, {t}" for c, k, t in columns) + " |",
+    lines += ["", "| group | " + " | ".join(f"{k}, {c}, {t}" for c, k, t in columns) + " |",
               "|---|" + "---|" * len(columns)]
-    for r in sorted({row["size_ratio"] for row in rows}):
+    for name in sorted({row["group"] for row in rows}):
         counts = []
         for key in columns:
-            group = [row for row in rows if row["size_ratio"] == r and (row["closure"], row["kinematics"], row["target"]) == key
-                     and "fails" in row]
-            counts.append(f"{sum(g['fails'] for g in group)} of {len(group)} fail" if group else "-")
-        lines.append(f"| {r:g} | " + " | ".join(counts) + " |")
+            judged_rows = [row for row in rows if row["group"] == name and "fails" in row
+                           and (row["closure"], row["kinematics"], row["target"]) == key]
+            counts.append(f"{sum(r['fails'] for r in judged_rows)} of {len(judged_rows)} fail" if judged_rows else "-")
+        lines.append(f"| {name} | " + " | ".join(counts) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -219,20 +236,19 @@ def main() -> None:
     parser.add_argument("--closures", nargs="+", choices=CLOSURES, default=["particle_force"])
     parser.add_argument("--targets", nargs="+", choices=("y_com", "f_L", "both"), default=["y_com"])
     parser.add_argument("--predict", nargs="+", default=[], metavar="SCENE",
-                        help="predict only these scenes (names as in the table), each from the other files of its size ratio")
+                        help="predict only these scenes (names as in the table), each from the other files of its group")
     parser.add_argument("--no-literature", dest="literature", action="store_false", help="leave out the literature row")
     parser.add_argument("--cells", type=int, default=50, help="continuum cells (50: y_com error ~0.01 d)")
     parser.add_argument("--figures", action="store_true", help="one y_com figure per scene in OUTPUT/figures")
     parser.add_argument("-o", "--output", type=Path, required=True, help="folder for verdict.csv and verdict.md")
-    add_quick(parser, "the first two scenes of one size ratio of the first campaign (v1), quasi_steady, 20 cells")
+    add_quick(parser, "the first two scenes of one group of the first campaign (v1), quasi_steady, 20 cells")
     args = parser.parse_args()
     if args.quick:
         args.campaign = "v1"
     files = reference_files(args)
     if args.quick:
-        first = next(iter(files))
-        ratio = dataset_scene(read_netcdf(files[first])).mixture.size_ratio
-        same = [n for n in files if dataset_scene(read_netcdf(files[n])).mixture.size_ratio == ratio][:2]
+        first = group(read_netcdf(files[next(iter(files))]))
+        same = [n for n in files if group(read_netcdf(files[n])) == first][:2]
         files, args.kinematics, args.cells, args.literature = {n: files[n] for n in same}, ["quasi_steady"], 20, False
     if not files:
         raise SystemExit("no fields: no reference data shipped and no files given")

@@ -20,7 +20,8 @@ from pysegregate.scene import Scene, SceneError, scene_from_text
 
 __all__ = [
     "Window", "REQUIRED", "SPECIES_REQUIRED", "KINEMATICS", "check_fields", "dataset_scene", "surface_height",
-    "bulk_mask", "on_grid", "with_species", "contract_names", "kinematic_fields", "check_pair", "HEIGHT_TOLERANCE",
+    "bulk_mask", "on_grid", "with_species", "com_seed_spread", "contract_names", "kinematic_fields", "check_pair",
+    "HEIGHT_TOLERANCE",
 ]
 
 #: Largest relative difference between the DEM's free-surface height and a prediction's layer
@@ -120,6 +121,24 @@ def with_species(ds: xr.Dataset) -> xr.Dataset:
         y_com=xr.concat(com, dim=species).transpose("time", "species").assign_attrs(
             units="d", long_name="centre of mass of the species above the base"),
     )
+
+
+def com_seed_spread(ds: xr.Dataset, name: str) -> np.ndarray | None:
+    """The seed-to-seed standard deviation of the centre of mass of species ``name`` over time.
+
+    From the standard error ``y_com_sem`` (a binary file: ``y_com_L_sem``, ``y_com_S_sem``) times
+    sqrt(``n_seeds``); None for a single run or a file without standard errors.
+    """
+    seeds = int(ds.attrs.get("n_seeds", 1))
+    if seeds < 2:
+        return None
+    if "y_com_sem" in ds:
+        return ds["y_com_sem"].sel(species=name).values * np.sqrt(seeds)
+    mixture = dataset_scene(ds).mixture
+    if not mixture.is_binary:
+        return None
+    legacy = "y_com_L_sem" if name == mixture.large.name else "y_com_S_sem"
+    return ds[legacy].values * np.sqrt(seeds) if legacy in ds else None
 
 
 @functools.lru_cache(maxsize=64)

@@ -97,12 +97,14 @@ def compare(
     dict
         JSON-ready metrics: ``rms_y_com_L``, ``rms_y_com_S`` (d, over time), ``rms_f_L_bulk``
         (per DEM output time, and ``rms_f_L_bulk_overall``), ``steady_y_com_L``/``_S`` (DEM,
-        model, model - DEM), ``t90`` (DEM, model, model/DEM): the time at which the segregation
-        y_com_L - y_com_S has covered ``level`` of its change from the window's first time to
-        its steady value (these for binary files); for every mixture, per species name,
+        model, model - DEM) (these for binary files); for every mixture, per species name,
         ``rms_y_com``, ``rms_f_bulk``, ``steady_y_com``, ``t90_y_com`` (the time at which the
-        species' centre of mass has covered ``level`` of its change), and ``rms_f_bulk_overall``
-        over all species; plus the window and the scenes compared; plus the kinematic metrics
+        species' centre of mass has covered ``level`` of its change), ``rms_f_bulk_overall``
+        over all species, and ``t90`` (DEM, model, model/DEM, and the species ``top`` and
+        ``bottom``): the time at which the separation between the species the DEM ends with
+        highest and lowest (y_com_L - y_com_S for two sizes) has covered ``level`` of its change
+        from the window's first time to its steady value; plus the window and the scenes
+        compared; plus the kinematic metrics
         of :func:`compare_kinematics` (``rms_u_x``, ``rms_shear_rate``, ``rms_inertial_number``,
         ``rms_phi``, ``rms_U``, ``U``).
     """
@@ -138,7 +140,7 @@ def _series(d: xr.Dataset, model: xr.Dataset, on_dem_times: xr.Dataset) -> dict:
 
 
 def _binary_metrics(d, m, series, ymask, steady_fraction, level) -> dict:
-    """rms_y_com_L/_S, rms_f_L_bulk(_overall), steady_y_com_L/_S and t90 of a binary pair of files
+    """rms_y_com_L/_S, rms_f_L_bulk(_overall) and steady_y_com_L/_S of a binary pair of files
     (``m``: the prediction on the DEM times and bulk bins)."""
     time = d["time"].values
     df = m["f_L"].values - d["f_L"].values[:, ymask]
@@ -152,18 +154,30 @@ def _binary_metrics(d, m, series, ymask, steady_fraction, level) -> dict:
         name = f"y_com_{species}"
         values = {k: steady_value(s["time"].values, s[name].values, steady_fraction) for k, s in series.items()}
         out[f"steady_{name}"] = {**values, "difference": values["model"] - values["dem"]}
-    t90 = {}
-    for key, s in series.items():
-        seg = s["y_com_L"].values - s["y_com_S"].values
-        t90[key] = time_to_fraction(s["time"].values, seg, steady_value(s["time"].values, seg, steady_fraction), level)
-    t90["ratio"] = t90["model"] / t90["dem"] if t90["dem"] and t90["model"] is not None else None
-    out["t90"] = {"level": level, **t90}
     return out
 
 
+def _time_ratio(times: dict) -> float | None:
+    return times["model"] / times["dem"] if times["dem"] and times["model"] is not None else None
+
+
+def _separation_time(series: dict, steady_fraction: float, level: float) -> dict:
+    """t90 of the separation between the species the DEM ends with highest and lowest (y_com_L -
+    y_com_S of a binary mixture): DEM, model, model/DEM, and the two species."""
+    dem = series["dem"]
+    steady = [steady_value(dem["time"].values, row, steady_fraction) for row in dem["y_com"].values.T]
+    top, bottom = int(np.argmax(steady)), int(np.argmin(steady))
+    t90 = {}
+    for key, s in series.items():
+        seg = s["y_com"].values[:, top] - s["y_com"].values[:, bottom]
+        t90[key] = time_to_fraction(s["time"].values, seg, steady_value(s["time"].values, seg, steady_fraction), level)
+    names = [str(n) for n in dem["species"].values]
+    return {"level": level, **t90, "ratio": _time_ratio(t90), "top": names[top], "bottom": names[bottom]}
+
+
 def _species_metrics(d, m, series, ymask, steady_fraction, level) -> dict:
-    """Per species: RMS of y_com and of f in the bulk, steady y_com, t90 of its y_com; and the RMS
-    of f over all species."""
+    """Per species: RMS of y_com and of f in the bulk, steady y_com, t90 of its y_com; the RMS of f
+    over all species and the t90 of the separation."""
     names = [str(n) for n in d["species"].values]
     df = m["f"].values - d["f"].values[:, :, ymask]
     out = {"rms_y_com": {}, "rms_f_bulk": {}, "rms_f_bulk_overall": _rms(df[np.isfinite(df)]),
@@ -178,8 +192,8 @@ def _species_metrics(d, m, series, ymask, steady_fraction, level) -> dict:
         t90 = {key: time_to_fraction(s["time"].values, s["y_com"].values[:, k],
                                      steady_value(s["time"].values, s["y_com"].values[:, k], steady_fraction), level)
                for key, s in series.items()}
-        t90["ratio"] = t90["model"] / t90["dem"] if t90["dem"] and t90["model"] is not None else None
-        out["t90_y_com"][name] = {"level": level, **t90}
+        out["t90_y_com"][name] = {"level": level, **t90, "ratio": _time_ratio(t90)}
+    out["t90"] = _separation_time(series, steady_fraction, level)
     return out
 
 

@@ -22,7 +22,8 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from pysegregate.analysis.fields import KINEMATICS, SPECIES_REQUIRED, kinematic_fields, on_grid, with_species
+from pysegregate.analysis.fields import (KINEMATICS, SPECIES_REQUIRED, com_seed_spread, kinematic_fields, on_grid,
+                                         with_species)
 from pysegregate.io import atomic_path
 
 __all__ = ["profile_figure", "com_figure", "kinematics_figure", "summary_figure", "save_figure", "metric_value"]
@@ -61,17 +62,6 @@ def _species_styles(ds: xr.Dataset) -> dict[str, tuple[str, str]]:
         raise ValueError(f"{len(names)} species for one figure: at most {len(SPECIES_STYLES)} (one colour and "
                          "marker each)")
     return dict(zip(names, SPECIES_STYLES))
-
-
-def _com_spread(ds: xr.Dataset, name: str) -> np.ndarray | None:
-    """One seed-to-seed standard deviation of the centre of mass of species ``name`` (None for one seed)."""
-    seeds = int(ds.attrs.get("n_seeds", 1))
-    if seeds < 2:
-        return None
-    if "y_com_sem" in ds:
-        return ds["y_com_sem"].sel(species=name).values * np.sqrt(seeds)
-    legacy = {"large": "y_com_L_sem", "small": "y_com_S_sem"}.get(name)
-    return ds[legacy].values * np.sqrt(seeds) if legacy in ds else None
 
 
 def _pick_times(dem: xr.Dataset, times: Sequence[float] | None, n_times: int) -> np.ndarray:
@@ -152,7 +142,7 @@ def com_figure(dem: xr.Dataset | None, models: xr.Dataset | Mapping[str, xr.Data
         seeds = int(dem.attrs.get("n_seeds", 1))
         d = with_species(dem)
         for name, (colour, _) in styles.items():
-            spread = _com_spread(dem, name)
+            spread = com_seed_spread(dem, name)
             if spread is not None:
                 com = d["y_com"].sel(species=name).values
                 ax.fill_between(d["time"].values, com - spread, com + spread, color=colour, alpha=0.2, lw=0,
