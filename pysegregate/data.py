@@ -4,7 +4,8 @@ The campaign (``config/reference.yaml``) runs the paper's eleven scenes in a 10 
 box with the paper's protocol and three seeds each, plus variants that test the protocol; its
 scenes are shipped as they finish. The first campaign (``config/reference-v1.yaml``: a velocity
 ramp at the tilt, looser settling, one seed per stratified start) is shipped complete in
-``data/v1/`` (:func:`campaign_directory`). Each scene's reduced fields (``fields.nc``, seeds averaged with ``<name>_sem``) are packed
+``data/v1/``; the campaign of mixtures of N species (``config/mixtures.yaml``) in ``data/mixtures/``
+(:func:`campaign_directory`). Each scene's reduced fields (``fields.nc``, seeds averaged with ``<name>_sem``) are packed
 into ``data/<scene-id>.nc``: compressed, stored as float32, with the scene, the LAMMPS version,
 the DEM timings and flow outcome as attributes. ``data/`` installs as the package data of
 ``pysegregate.reference_data``, so :func:`load` works the same from a source tree and from an
@@ -36,7 +37,7 @@ __all__ = ["available", "campaign_directory", "load", "path", "pack", "steady_st
 
 DATA_PACKAGE = "pysegregate.reference_data"
 #: Earlier campaigns shipped beside the current one, by name (sub-folders of data/).
-CAMPAIGNS = ("v1",)
+CAMPAIGNS = ("v1", "mixtures")
 SUFFIX = ".nc"
 # relative to the total change of y_com_L: the drift between the last two quarters below which a
 # run counts as steady even when its noise is smaller still (see steady_state)
@@ -108,16 +109,23 @@ def load(scene_id: str, directory: str | Path | None = None) -> xr.Dataset:
     return read_netcdf(path(scene_id, directory))
 
 
+def _mixture_description(m) -> str:
+    if m.is_binary:
+        return f"r = {m.size_ratio:g}, f_L = {m.f_large:g}"
+    return ", ".join(f"{s.name} (d = {s.diameter:g}, density {s.density:g}, f = {s.fraction:.3g})" for s in m.species)
+
+
 def _description(scene: Scene, n_seeds: int, t_end: float) -> str:
     m, dem = scene.mixture, scene.dem
     return (
-        f"r = {m.size_ratio:g}, f_L = {m.f_large:g}, {m.start} start, {scene.flow.angle_deg:g} deg; "
+        f"{_mixture_description(m)}, {m.start} start, {scene.flow.angle_deg:g} deg; "
         f"{dem.box.x:g} d x {dem.box.y:g} d base, H = {scene.flow.height:g} d, "
         f"kn = {dem.contact.kn:g}; {n_seeds} seed{'s' * (n_seeds > 1)}, t = 0 to {t_end:g} sqrt(d/g)"
     )
 
 
-def pack(fields: str | Path, dem_dirs: Sequence[str | Path], output: str | Path) -> Path:
+def pack(fields: str | Path, dem_dirs: Sequence[str | Path], output: str | Path,
+         campaign: str = "config/reference.yaml") -> Path:
     """Write the reduced ``fields`` of one scene as a shipped reference file, atomically.
 
     Data variables become float32 (integer counts stay integers) and the file is written by
@@ -134,6 +142,8 @@ def pack(fields: str | Path, dem_dirs: Sequence[str | Path], output: str | Path)
         The DEM output folders that were reduced (one per seed).
     output : path
         The file to write, ``data/<scene-id>.nc``.
+    campaign : str
+        The campaign's config file, named in the file's ``title``.
     """
     ds = read_netcdf(fields)
     metas = [json.loads((Path(d) / "metadata.json").read_text()) for d in dem_dirs]
@@ -149,7 +159,7 @@ def pack(fields: str | Path, dem_dirs: Sequence[str | Path], output: str | Path)
         dem_timings=json.dumps([m.get("timings", {}) for m in metas]),
         flow_outcome=json.dumps([m.get("flow_outcome", {}) for m in metas]),
     )
-    return write_netcdf(ds, output, title="pysegregate reference DEM fields (config/reference.yaml)",
+    return write_netcdf(ds, output, title=f"pysegregate reference DEM fields ({campaign})",
                         source=f"LAMMPS {lammps_version}", compress=True)
 
 
@@ -189,8 +199,8 @@ def _quarter_mean_sem(values: np.ndarray, n_blocks: int) -> tuple[float, float]:
     return float(blocks.mean()), float(blocks.std(ddof=1) / np.sqrt(n_blocks))
 
 
-def steady_state(ds: xr.Dataset, name: str = "y_com_L", n_blocks: int = 5) -> SteadyState:
-    """Judge whether ``name`` (default y_com_L) has levelled off by the end of the run.
+def steady_state(ds: xr.Dataset, name: str = "y_com_L", n_blocks: int = 5, species: str | None = None) -> SteadyState:
+    """Judge whether ``name`` (default y_com_L; of one ``species``, ``y_com`` of a mixture) has levelled off.
 
     The criterion: the mean over the last quarter of the frames differs from the mean over the
     quarter before by at most twice the standard error of that difference, or by at most
@@ -206,7 +216,8 @@ def steady_state(ds: xr.Dataset, name: str = "y_com_L", n_blocks: int = 5) -> St
     ValueError
         If the series has fewer than ``4 n_blocks`` frames.
     """
-    values = np.asarray(ds[name].values, dtype=float)
+    series = ds[name] if species is None else ds[name].sel(species=species)
+    values = np.asarray(series.values, dtype=float)
     if values.size < 4 * n_blocks:
         raise ValueError(f"steady_state: {name} has {values.size} frames; needs at least {4 * n_blocks}")
     quarters = np.array_split(values, 4)

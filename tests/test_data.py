@@ -87,6 +87,23 @@ def test_packed_attributes_name_the_scene_lammps_timings_and_outcome(packed):
         assert raw["y"].attrs["units"] == "1" and raw["y"].attrs["units_scale"].startswith("d ")
 
 
+def test_a_packed_mixture_of_three_species_is_described_species_by_species(tmp_path):
+    species = [{"name": "small", "diameter": 1.0, "density": 1.0, "fraction": 0.5},
+               {"name": "medium", "diameter": 1.5, "density": 1.0, "fraction": 0.25},
+               {"name": "heavy", "diameter": 1.5, "density": 2.0, "fraction": 0.25}]
+    scene = {"name": "three", "mixture": {"species": species, "initial": "mixed"}, "flow": {"angle_deg": 25.0},
+             "continuum": {"cells": 20, "t_end": 10.0, "output_times": [0.0, 5.0, 10.0]}}
+    write_netcdf(solve(scene), tmp_path / "fields.nc")
+    out = data.pack(tmp_path / "fields.nc", fake_runs(tmp_path / "runs", ["flowing"]), tmp_path / "three.nc",
+                    campaign="config/mixtures.yaml")
+    description = data.available(tmp_path)["three"]
+    assert description.startswith("small (d = 1, density 1, f = 0.5), medium (d = 1.5, density 1, f = 0.25), "
+                                  "heavy (d = 1.5, density 2, f = 0.25), mixed start, 25 deg")
+    with xr.open_dataset(out, engine="netcdf4") as raw:
+        assert raw.attrs["title"] == "pysegregate reference DEM fields (config/mixtures.yaml)"
+        assert list(raw["species"].values) == ["small", "medium", "heavy"] and raw["f"].dtype == np.float32
+
+
 def test_available_lists_ids_with_descriptions_and_a_missing_id_names_them(packed):
     folder = packed[0]
     listing = data.available(folder)
@@ -104,6 +121,7 @@ def test_the_shipped_folder_is_package_data():
     root = Path(__file__).resolve().parents[1] / "data"
     assert data._directory(None).resolve() == root.resolve()
     assert data.campaign_directory("v1").resolve() == (root / "v1").resolve()
+    assert data.campaign_directory("mixtures").resolve() == (root / "mixtures").resolve()
     for folder in (None, data.campaign_directory("v1")):
         for sid, description in data.available(folder).items():
             assert description.startswith("r = ") and data.path(sid, folder).suffix == ".nc"
@@ -111,7 +129,7 @@ def test_the_shipped_folder_is_package_data():
 
 
 def test_an_unknown_campaign_is_refused_naming_the_shipped_ones():
-    with pytest.raises(ValueError, match=r"campaign: 'v0' is not shipped; choose None \(the current one\) or one of \['v1'\]"):
+    with pytest.raises(ValueError, match=r"campaign: 'v0' is not shipped; choose None \(the current one\) or one of \['v1', 'mixtures'\]"):
         data.campaign_directory("v0")
 
 
@@ -146,6 +164,15 @@ def test_noise_alone_is_steady_and_a_stopped_flow_is_not():
         assert data.steady_state(relaxing(t_end=2000.0, rise=0.0, noise=0.3, seed=seed)).levelled
     stopped = data.steady_state(relaxing(t_end=3000.0, outcome="stopped"))
     assert stopped.levelled and not stopped.flowing and not stopped.steady
+
+
+def test_the_steady_state_of_a_mixture_is_judged_species_by_species():
+    rising, levelled = relaxing(t_end=600.0)["y_com_L"], relaxing(t_end=600.0, rise=0.0)["y_com_L"]
+    species = xr.DataArray(["light", "heavy"], dims="species")
+    ds = xr.Dataset({"y_com": xr.concat([rising, levelled], dim=species).transpose("time", "species")})
+    ds.attrs["flow_outcome"] = json.dumps([{"state": "flowing"}])
+    assert not data.steady_state(ds, "y_com", species="light").levelled
+    assert data.steady_state(ds, "y_com", species="heavy").levelled
 
 
 def test_steady_state_needs_enough_frames():

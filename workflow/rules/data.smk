@@ -31,6 +31,8 @@ rule ship_fields:
         shipped=os.path.join(config.get("data_dir") or "data", "{scene}.nc"),
     wildcard_constraints:
         scene=id_pattern(DEM_IDS),
+    params:
+        campaign=", ".join(os.path.relpath(f) for f in workflow.configfiles) or "config/config.yaml",
     log:
         "results/{scene}/logs/ship_fields.log",
     conda:
