@@ -26,6 +26,9 @@ deviation across seeds, sem sqrt(n)). A scene FAILS when its held-out RMS exceed
 ``FAIL_FRACTION`` (10 %) of Delta and ``NOISE_MULTIPLE`` (3) sigma_seed: a miss larger than the
 criterion of the paper's figures and than the DEM's own run-to-run scatter.
 
+With ``--own-fit`` each scene is also fitted to itself (target "<target> (own fit)"): the best
+the model can do on it, beside what it predicts.
+
 Outputs in ``--output``: ``verdict.csv`` (every row), ``verdict.md`` (the table), and with
 ``--figures`` one y_com figure per scene (DEM seed band, the predictions of each kinematics).
 
@@ -43,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import math
 import time
 from pathlib import Path
@@ -116,7 +120,7 @@ def template(closure: str, kinematics: str, cells: int) -> dict:
 
 def held_out(files: dict, name: str, peers: list[str], closure: str, kinematics: str, target: str,
              cells: int) -> tuple[dict, object]:
-    """Fit on ``peers``, predict ``name``: the metrics row and the prediction."""
+    """Fit on ``peers``, predict ``name``: the metrics row and the prediction (``peers`` = [name]: the own fit)."""
     fields = read_netcdf(files[name])
     oracle = kinematics == "dem"
     fit = calibrate([files[p] for p in peers], template(closure, kinematics, cells), target=target, oracle=oracle)
@@ -159,16 +163,18 @@ def rows_of(files: dict, args) -> tuple[list[dict], dict]:
         top, bottom, delta = steady_ends(fields)
         base = {"scene": name, "group": groups[name], "top": top, "bottom": bottom, "separation": delta,
                 "seed_noise": seed_noise(fields, top), "n_seeds": int(fields.attrs.get("n_seeds", 1))}
-        cases = [(c, k, t) for c in args.closures for k in args.kinematics for t in args.targets] if peers else []
-        for closure, kinematics, target in cases:
+        fits = ([(peers, "")] if peers else []) + ([([name], " (own fit)")] if args.own_fit else [])
+        cases = [(c, k, t) for c in args.closures for k in args.kinematics for t in args.targets]
+        for (fitted_on, label), (closure, kinematics, target) in itertools.product(fits, cases):
             clock = time.perf_counter()
             try:
-                row, prediction = held_out(files, name, peers, closure, kinematics, target, args.cells)
-                predictions.setdefault(name, {})[f"{kinematics}{'' if kinematics != 'dem' else ' (oracle)'}"] = prediction
+                row, prediction = held_out(files, name, fitted_on, closure, kinematics, target, args.cells)
+                if not label:
+                    predictions.setdefault(name, {})[f"{kinematics}{' (oracle)' * (kinematics == 'dem')}"] = prediction
             except (IdentifiabilityError, RuntimeError, ValueError) as err:
                 row = {"error": str(err).splitlines()[0][:200]}
-            rows.append({**base, "closure": closure, "kinematics": kinematics, "target": target,
-                         "fitted_on": " ".join(peers), **row, "seconds": round(time.perf_counter() - clock, 1)})
+            rows.append({**base, "closure": closure, "kinematics": kinematics, "target": target + label,
+                         "fitted_on": " ".join(fitted_on), **row, "seconds": round(time.perf_counter() - clock, 1)})
             print(_line(rows[-1]), flush=True)
         if args.literature:
             row, prediction = literature(files, name, args.cells)
@@ -237,6 +243,8 @@ def main() -> None:
     parser.add_argument("--targets", nargs="+", choices=("y_com", "f_L", "both"), default=["y_com"])
     parser.add_argument("--predict", nargs="+", default=[], metavar="SCENE",
                         help="predict only these scenes (names as in the table), each from the other files of its group")
+    parser.add_argument("--own-fit", action="store_true",
+                        help="also fit each scene to itself: how well the model can fit it, not a prediction")
     parser.add_argument("--no-literature", dest="literature", action="store_false", help="leave out the literature row")
     parser.add_argument("--cells", type=int, default=50, help="continuum cells (50: y_com error ~0.01 d)")
     parser.add_argument("--figures", action="store_true", help="one y_com figure per scene in OUTPUT/figures")
