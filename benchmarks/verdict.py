@@ -39,6 +39,8 @@ Outputs in ``--output``: ``verdict.csv`` (every row), ``verdict.md`` (the table)
     python benchmarks/verdict.py --closures particle_force linear_shear asymmetric --targets y_com f_L -o out/
     python benchmarks/verdict.py data/r2_fL0.5_{lnb,snb,mixed}_th25.nc data/r2_fL0.5_lnb_th25_paper-box.nc \
         --predict r2_fL0.5_lnb_th25_paper-box -o box/     # fitted on the three others
+    python benchmarks/verdict.py data/r1.5_fL0.5_lnb_th25.nc data/v1/r1.5_fL0.5_{snb,mixed}_th25.nc --until 2000 \
+        --predict r1.5_fL0.5_lnb_th25 -o r15/    # the current LNB runs judged over the v1 runs' 2000
     python benchmarks/verdict.py --quick -o /tmp/verdict            # seconds
 """
 
@@ -59,7 +61,7 @@ from pysegregate.analysis import Window, calibrate, com_figure, compare, model_s
 from pysegregate.analysis.calibration import IdentifiabilityError, dem_inertial_number, oracle_kinematics
 from pysegregate.analysis.calibration.problem import rheology_matching
 from pysegregate.analysis.fields import com_seed_spread, dataset_scene, with_species
-from pysegregate.io import atomic_path, read_netcdf
+from pysegregate.io import atomic_path, read_netcdf, write_netcdf
 
 KINEMATICS = ("quasi_steady", "transient", "dem")
 CLOSURES = {"particle_force": {"model": "particle_force"}, "linear_shear": {"model": "linear_shear"},
@@ -185,6 +187,18 @@ def rows_of(files: dict, args) -> tuple[list[dict], dict]:
     return rows, {"meta": meta, "predictions": predictions}
 
 
+def until(files: dict, t_end: float, folder: Path) -> dict[str, Path]:
+    """The files cut at ``t_end`` (written to ``folder``), so that runs of different lengths are judged alike."""
+    folder.mkdir(parents=True, exist_ok=True)
+    cut = {}
+    for name, path in files.items():
+        ds = read_netcdf(path)
+        if float(ds["time"][-1]) < t_end:
+            raise SystemExit(f"--until {t_end:g}: {name} ends at t = {float(ds['time'][-1]):g}")
+        cut[name] = write_netcdf(ds.sel(time=slice(None, t_end)), folder / f"{name}.nc")
+    return cut
+
+
 def _line(row: dict) -> str:
     keys = ("scene", "closure", "kinematics", "target", "rms_y_com", "separation", "seed_noise", "t90_ratio", "fails",
             "error")
@@ -246,6 +260,8 @@ def main() -> None:
     parser.add_argument("--own-fit", action="store_true",
                         help="also fit each scene to itself: how well the model can fit it, not a prediction")
     parser.add_argument("--no-literature", dest="literature", action="store_false", help="leave out the literature row")
+    parser.add_argument("--until", type=float, metavar="T",
+                        help="judge every scene over t <= T only (the cut files go to OUTPUT/until-T)")
     parser.add_argument("--cells", type=int, default=50, help="continuum cells (50: y_com error ~0.01 d)")
     parser.add_argument("--figures", action="store_true", help="one y_com figure per scene in OUTPUT/figures")
     parser.add_argument("-o", "--output", type=Path, required=True, help="folder for verdict.csv and verdict.md")
@@ -262,8 +278,10 @@ def main() -> None:
         raise SystemExit("no fields: no reference data shipped and no files given")
     if unknown := sorted(set(args.predict) - set(files)):
         raise SystemExit(f"--predict: no fields for {', '.join(unknown)} (scenes: {', '.join(files)})")
-    rows, out = rows_of(files, args)
     args.output.mkdir(parents=True, exist_ok=True)
+    if args.until is not None:
+        files = until(files, args.until, args.output / f"until-{args.until:g}")
+    rows, out = rows_of(files, args)
     _write_csv(rows, args.output / "verdict.csv")
     text = markdown(rows)
     with atomic_path(args.output / "verdict.md") as tmp:

@@ -84,6 +84,33 @@ def benchmark_module(name):
         sys.path.remove(str(BENCHMARKS))
 
 
+def test_verdict_until_judges_every_scene_over_the_same_times(tmp_path):
+    import csv
+
+    from pysegregate import data
+    from pysegregate.io import read_netcdf
+
+    files = [str(data.path(f"r2_fL0.5_{start}_th25", data.campaign_directory("v1"))) for start in ("snb", "mixed")]
+    options = ("--predict", "r2_fL0.5_mixed_th25", "--kinematics", "quasi_steady", "--cells", "20", "--no-literature",
+               "--own-fit")
+    done = run_verdict(tmp_path, *files, *options, "--until", "700")
+    assert done.returncode == 0, done.stderr[-3000:]
+    for start in ("snb", "mixed"):
+        assert float(read_netcdf(tmp_path / "v" / "until-700" / f"r2_fL0.5_{start}_th25.nc")["time"][-1]) == 700.0
+    rows = list(csv.DictReader((tmp_path / "v" / "verdict.csv").read_text().splitlines()))
+    assert [(r["target"], r["fitted_on"]) for r in rows] == [("y_com", "r2_fL0.5_snb_th25"),
+                                                             ("y_com (own fit)", "r2_fL0.5_mixed_th25")]
+    # the separation is read at the end of the cut (the last 10 % of t <= 700), not of the run (1200)
+    mixed = read_netcdf(files[1])
+    steady_ends = benchmark_module("verdict").steady_ends
+    assert float(rows[0]["separation"]) == pytest.approx(steady_ends(mixed.sel(time=slice(None, 700.0)))[2], rel=1e-6)
+    assert float(rows[0]["separation"]) < steady_ends(mixed)[2] - 0.05
+    # the own fit matches its scene at least as well as the fit to the other start predicts it
+    assert float(rows[1]["rms_y_com"]) <= float(rows[0]["rms_y_com"]) + 1e-6
+    too_long = run_verdict(tmp_path, *files, "--until", "1e6")
+    assert too_long.returncode != 0 and "--until 1e+06: r2_fL0.5_snb_th25 ends at t = " in too_long.stderr
+
+
 def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
     verdict = benchmark_module("verdict")
     from pysegregate import data
