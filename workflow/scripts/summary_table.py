@@ -85,5 +85,5 @@ with atomic_path(snakemake.output.table) as tmp:  # noqa: F821
         writer = csv.DictWriter(handle, fieldnames=columns)  # a scene without held-out: empty cells
         writer.writeheader()
         writer.writerows(rows)
-print(f"wrote {snakemake.output.table}: {len(rows)} scenes, {len(heldout)} with a held-out prediction",
-      file=sys.stderr)  # noqa: F821
+print(f"wrote {snakemake.output.table}: {len(rows)} scenes, {len(heldout)} with a held-out prediction",  # noqa: F821
+      file=sys.stderr)
