@@ -42,7 +42,7 @@ sweep:
     initial: [mixed]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 1200.0, start: *kick}}   # no overturn to wait for (heavy on top takes 600 to invert)
+    scene: {dem: {run_time: 2000.0, start: *kick}}
   - mixtures:
       - name: opposed
         species:
