@@ -143,8 +143,8 @@ def literature(files: dict, name: str, cells: int) -> tuple[dict, object]:
 
 
 def judged(fields, prediction) -> dict:
-    """RMS of the top species' y_com, its t90 ratio, and the verdict against the separation and the noise;
-    the RMS of every species' f in the bulk."""
+    """RMS of the top species' y_com, the t90 ratio of the separation, the verdict against the separation
+    and the noise, and the RMS of every species' f in the bulk."""
     m = compare(fields, prediction, Window())
     top, _, delta = steady_ends(fields)
     noise, rms = seed_noise(fields, top), m["rms_y_com"][top]
