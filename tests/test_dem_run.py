@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -231,6 +232,44 @@ def test_interrupted_run_resumes_on_the_same_trajectory(model_runs, model, tmp_p
             np.testing.assert_allclose(delta, 0.0, atol=1e-7)
         for axis in ("vx", "vy", "vz"):
             np.testing.assert_array_equal(b[axis], a[axis])
+
+
+def _processes_naming(text: str) -> list[int]:
+    """The pids whose command line contains ``text``."""
+    pids = []
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:  # a process that has just ended
+            continue
+        if text in command:
+            pids.append(int(entry.name))
+    return pids
+
+
+def test_a_terminated_run_stops_its_lammps_session_and_resumes(flow_run, tmp_path):
+    outdir, meta = flow_run
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text(json.dumps(TINY))
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, "-m", "pysegregate.cli", "dem", str(scene_file), "-o", str(run_dir)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    checkpoint = run_dir / "checkpoints" / "restart.4000"
+    deadline = time.monotonic() + 120
+    while not checkpoint.is_file() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    worker = f"pysegregate.dem.worker {run_dir}"
+    assert _processes_naming(worker), "no LAMMPS session process is running"
+    proc.send_signal(signal.SIGTERM)  # to the command only, as kill or scancel of its job step would
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+    deadline = time.monotonic() + 30
+    while _processes_naming(worker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _processes_naming(worker), "the LAMMPS session outlived the terminated run"
+    assert not (run_dir / "metadata.json").exists()
+    resumed = run_dem(scene_file, run_dir)
+    assert resumed["timings"]["sessions"][-1]["script"] == "in.resume"
+    assert resumed["dump_files"] == meta["dump_files"]
 
 
 def test_complete_run_is_not_repeated(flow_run):

@@ -6,11 +6,14 @@ when ``ranks`` > 1) and logs its records here; each rank of it calls :func:`run_
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import re
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -101,6 +104,26 @@ def _relay(line: str) -> None:
     logging.getLogger(name).log(logging.getLevelName(level), "%s", message)
 
 
+@contextlib.contextmanager
+def _passing_on_termination(proc: subprocess.Popen):
+    """While the session runs, a SIGTERM to this process (``kill``, ``scancel``, snakemake stopping a
+    job) terminates the session process too, then exits with status 143 as the signal would: no
+    orphaned LAMMPS keeps writing into the run folder (the next run resumes from a checkpoint)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        proc.terminate()
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def launch(outdir: Path, script: str, ranks: int) -> None:
     """Run one session in a fresh process: ``python -m pysegregate.dem.worker``, under
     ``mpiexec -n ranks`` when ``ranks`` > 1; its log records are logged here.
@@ -114,7 +137,7 @@ def launch(outdir: Path, script: str, ranks: int) -> None:
     cmd = [sys.executable, "-m", "pysegregate.dem.worker", str(outdir), script]
     if ranks > 1:
         cmd = [mpiexec(), "-n", str(ranks), *cmd]
-    with subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True) as proc:
+    with subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True) as proc, _passing_on_termination(proc):
         for line in proc.stderr:
             _relay(line)
     if proc.returncode != 0:
