@@ -22,7 +22,7 @@ sweep:
     initial: [[large, medium, small]]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 1500.0}}
+    scene: {dem: {run_time: 2500.0}}    # at 1500 the medium grains still sank 0.22 d per quarter
   - mixtures: [*ternary]
     initial: [mixed]
     angles_deg: [25.0]
