@@ -27,7 +27,7 @@ sweep:
     initial: [mixed]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 1500.0, start: &kick {method: ramp, surface_velocity: 0.25}}}
+    scene: {dem: {run_time: 1500.0, start: {method: ramp, surface_velocity: 1.0}}}   # 0.25 left seed 1 jammed
   - mixtures:
       - &density
         name: density
@@ -42,7 +42,7 @@ sweep:
     initial: [mixed]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 2000.0, start: *kick}}
+    scene: {dem: {run_time: 2000.0, start: &kick {method: ramp, surface_velocity: 0.25}}}
   - mixtures:
       - name: opposed
         species:
