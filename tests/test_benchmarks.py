@@ -111,6 +111,22 @@ def test_verdict_until_judges_every_scene_over_the_same_times(tmp_path):
     assert too_long.returncode != 0 and "--until 1e+06: r2_fL0.5_snb_th25 ends at t = " in too_long.stderr
 
 
+def test_verdict_predicts_a_mixture_from_its_other_start_and_judges_the_species_on_top(tmp_path):
+    import csv
+
+    done = run_verdict(tmp_path, "--campaign", "mixtures", "--predict", "ternary_mixed_th25", "--kinematics",
+                       "quasi_steady", "transient", "--cells", "20", "--no-literature")
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = list(csv.DictReader((tmp_path / "v" / "verdict.csv").read_text().splitlines()))
+    assert [r["kinematics"] for r in rows] == ["quasi_steady", "transient"]
+    for row in rows:
+        assert (row["group"], row["top"], row["bottom"]) == ("1 : 1.5 : 2, density 1 : 1 : 1", "large", "small")
+        assert row["fitted_on"] == "ternary_large-medium-small_th25" and int(row["n_seeds"]) == 3
+    assert float(rows[0]["rms_y_com"]) < 0.5 * float(rows[0]["separation"])
+    # the transient momentum balance is binary-only: the row says so instead of a number
+    assert "implemented for binary mixtures of equal density only" in rows[1]["error"]
+
+
 def test_verdict_leaves_the_tagged_variants_out_of_the_reference_data():
     verdict = benchmark_module("verdict")
     from pysegregate import data
