@@ -29,7 +29,8 @@ sweep:
     initial: [mixed]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 1500.0, start: {method: ramp, surface_velocity: 1.0}}}   # 0.25 left seed 1 jammed
+    # 0.25 left seed 1 jammed; at 1500 the large grains still rose 0.20 d between the last two quarters
+    scene: {dem: {run_time: 2500.0, start: {method: ramp, surface_velocity: 1.0}}}
   - mixtures:
       - &density
         name: density
