@@ -29,7 +29,8 @@ criterion of the paper's figures and than the DEM's own run-to-run scatter.
 With ``--own-fit`` each scene is also fitted to itself (target "<target> (own fit)"): the best
 the model can do on it, beside what it predicts.
 
-Outputs in ``--output``: ``verdict.csv`` (every row), ``verdict.md`` (the table), and with
+Outputs in ``--output``: ``verdict.csv`` (every row, with the species whose y_com is missed most, ``worst``, and
+its RMS), ``verdict.md`` (the table), and with
 ``--figures`` one y_com figure per scene (DEM seed band, the predictions of each kinematics).
 
     python benchmarks/verdict.py -o verdict/                        # the shipped reference data
@@ -144,13 +145,15 @@ def literature(files: dict, name: str, cells: int) -> tuple[dict, object]:
 
 def judged(fields, prediction) -> dict:
     """RMS of the top species' y_com, the t90 ratio of the separation, the verdict against the separation
-    and the noise, and the RMS of every species' f in the bulk."""
+    and the noise; the species worst predicted and its RMS; the RMS of every species' f in the bulk."""
     m = compare(fields, prediction, Window())
     top, _, delta = steady_ends(fields)
     noise, rms = seed_noise(fields, top), m["rms_y_com"][top]
     fails = rms > FAIL_FRACTION * delta and not rms <= NOISE_MULTIPLE * noise
+    worst = max(m["rms_y_com"], key=m["rms_y_com"].get)
     return {"rms_y_com": rms, "rms_over_separation": rms / delta, "rms_over_noise": rms / noise,
-            "t90_ratio": m["t90"]["ratio"], "rms_f": m["rms_f_bulk_overall"], "fails": bool(fails)}
+            "t90_ratio": m["t90"]["ratio"], "worst": worst, "rms_y_com_worst": m["rms_y_com"][worst],
+            "rms_f": m["rms_f_bulk_overall"], "fails": bool(fails)}
 
 
 def rows_of(files: dict, args) -> tuple[list[dict], dict]:

@@ -123,6 +123,8 @@ def test_verdict_predicts_a_mixture_from_its_other_start_and_judges_the_species_
         assert (row["group"], row["top"], row["bottom"]) == ("1 : 1.5 : 2, density 1 : 1 : 1", "large", "small")
         assert row["fitted_on"] == "ternary_large-medium-small_th25" and int(row["n_seeds"]) == 3
     assert float(rows[0]["rms_y_com"]) < 0.5 * float(rows[0]["separation"])
+    assert rows[0]["worst"] in ("small", "medium", "large")
+    assert float(rows[0]["rms_y_com_worst"]) >= float(rows[0]["rms_y_com"])
     # the transient momentum balance is binary-only: the row says so instead of a number
     assert "implemented for binary mixtures of equal density only" in rows[1]["error"]
 
