@@ -29,8 +29,8 @@ criterion of the paper's figures and than the DEM's own run-to-run scatter.
 With ``--own-fit`` each scene is also fitted to itself (target "<target> (own fit)"): the best
 the model can do on it, beside what it predicts.
 
-Outputs in ``--output``: ``verdict.csv`` (every row, with the species whose y_com is missed most, ``worst``, and
-its RMS), ``verdict.md`` (the table), and with
+Outputs in ``--output``: ``verdict.csv`` (every row; per species ``rms_y_com_<name>`` and ``steady_error_<name>``,
+and the species missed most, ``worst``), ``verdict.md`` (the table), and with
 ``--figures`` one y_com figure per scene (DEM seed band, the predictions of each kinematics).
 
     python benchmarks/verdict.py -o verdict/                        # the shipped reference data
@@ -145,7 +145,8 @@ def literature(files: dict, name: str, cells: int) -> tuple[dict, object]:
 
 def judged(fields, prediction) -> dict:
     """RMS of the top species' y_com, the t90 ratio of the separation, the verdict against the separation
-    and the noise; the species worst predicted and its RMS; the RMS of every species' f in the bulk."""
+    and the noise; the species worst predicted and its RMS; per species the RMS of y_com and the error of
+    its steady value (model - DEM); the RMS of every species' f in the bulk."""
     m = compare(fields, prediction, Window())
     top, _, delta = steady_ends(fields)
     noise, rms = seed_noise(fields, top), m["rms_y_com"][top]
@@ -153,6 +154,8 @@ def judged(fields, prediction) -> dict:
     worst = max(m["rms_y_com"], key=m["rms_y_com"].get)
     return {"rms_y_com": rms, "rms_over_separation": rms / delta, "rms_over_noise": rms / noise,
             "t90_ratio": m["t90"]["ratio"], "worst": worst, "rms_y_com_worst": m["rms_y_com"][worst],
+            **{f"rms_y_com_{name}": value for name, value in m["rms_y_com"].items()},
+            **{f"steady_error_{name}": value["difference"] for name, value in m["steady_y_com"].items()},
             "rms_f": m["rms_f_bulk_overall"], "fails": bool(fails)}
 
 
