@@ -19,7 +19,7 @@ from pysegregate.analysis import Window
 from pysegregate.analysis.fields import bulk_mask, dataset_scene
 from pysegregate.sweep import build_scenes, held_out_peers, scene_seeds
 
-from test_data_reference import DOCS, MU_TOLERANCE, PHI_RANGE, TAN_THETA, last_quarter
+from test_data_reference import DOCS, MU_TOLERANCE, NOT_STEADY, PHI_RANGE, TAN_THETA, last_quarter, steady_value
 from test_workflow import read_config, valid
 
 CONFIG = valid(read_config("mixtures.yaml"))
@@ -28,8 +28,6 @@ SEEDS = scene_seeds(CONFIG)
 PEERS = held_out_peers(CONFIG)
 FOLDER = data.campaign_directory("mixtures")
 SHIPPED = sorted(data.available(FOLDER))
-NOT_STEADY = {line.split("`")[1] for line in DOCS.read_text().splitlines()
-              if line.startswith("| `") and "not steady" in line.split("|")[2]}
 FINISHED = [sid for sid in SHIPPED if sid not in NOT_STEADY]
 PAIRS = sorted({tuple(sorted((sid, *PEERS[sid]))) for sid in FINISHED if set(PEERS[sid]) <= set(FINISHED)})
 
@@ -85,12 +83,6 @@ def test_larger_and_lighter_species_end_higher(sid):
             if higher:
                 gap = com.sel(species=a.name) - com.sel(species=b.name)
                 assert float(gap.min()) > 0.0, f"{sid}: {a.name} not above {b.name} in every frame of the last quarter"
-
-
-def steady_value(series) -> tuple[float, float]:
-    """Mean over the last quarter and its standard error (5 block means)."""
-    blocks = [b.mean() for b in np.array_split(last_quarter(series).values, 5)]
-    return float(np.mean(blocks)), float(np.std(blocks, ddof=1) / math.sqrt(5))
 
 
 @pytest.mark.parametrize("pair", PAIRS, ids=["/".join(p) for p in PAIRS])

@@ -122,9 +122,9 @@ def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(folder, sid):
     assert tau / pressure == pytest.approx(TAN_THETA, abs=MU_TOLERANCE), f"{sid}: tau/P_zz = {tau / pressure:.3f}"
 
 
-def steady_value(ds):
-    """Mean y_com_L over the last quarter and its standard error (5 blocks of the quarter)."""
-    blocks = [b.mean() for b in np.array_split(last_quarter(ds)["y_com_L"].values, 5)]
+def steady_value(series):
+    """Mean of a time series over its last quarter and its standard error (5 blocks of the quarter)."""
+    blocks = [b.mean() for b in np.array_split(last_quarter(series).values, 5)]
     return float(np.mean(blocks)), float(np.std(blocks, ddof=1) / math.sqrt(5))
 
 
@@ -138,7 +138,7 @@ def test_the_three_starts_reach_the_same_steady_state_within_the_seed_noise(fold
     # one run's steady value scatters by sem * sqrt(n) from seed to seed (measured on the mixed starts)
     seed_sem = float(last_quarter(mixed)["y_com_L_sem"].mean())
     one_run = seed_sem * math.sqrt(n_seeds)
-    values = {start: steady_value(ds) for start, ds in runs.items()}
+    values = {start: steady_value(ds["y_com_L"]) for start, ds in runs.items()}
     for start in ("lnb", "snb"):
         (value, sem), (ref, ref_sem) = values[start], values["mixed"]
         noise = math.sqrt(one_run**2 + seed_sem**2 + sem**2 + ref_sem**2)
