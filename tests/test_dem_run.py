@@ -195,21 +195,27 @@ def test_rendered_input_runs_identically_under_lmp(model_runs, model, tmp_path):
         assert (tmp_path / name).read_text() == (outdir / name).read_text()
 
 
-@pytest.mark.parametrize("model", MODELS)
-def test_interrupted_run_resumes_on_the_same_trajectory(model_runs, model, tmp_path):
-    # on one MPI rank: on several, read_restart gives the ranks their atoms in another order than
-    # the uninterrupted run holds them, and the round-off of the reordered force sums grows
-    # (docs/dem.md, checkpoints; tests/test_slurm.py measures it on two ranks)
-    outdir, meta = model_runs(model)
-    scene_file = tmp_path / "scene.json"
-    scene_file.write_text(json.dumps(with_model(TINY, model)))
-    run_dir = tmp_path / "run"
+def run_until_first_checkpoint(scene, tmp_path):
+    """Start ``pysegregate dem`` on ``scene`` in its own session; return once its first checkpoint
+    (t = 4) is written: the scene file, the run folder and the running process."""
+    scene_file, run_dir = tmp_path / "scene.json", tmp_path / "run"
+    scene_file.write_text(json.dumps(scene))
     cmd = [sys.executable, "-m", "pysegregate.cli", "dem", str(scene_file), "-o", str(run_dir)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     checkpoint = run_dir / "checkpoints" / "restart.4000"
     deadline = time.monotonic() + 120
     while not checkpoint.is_file() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    return scene_file, run_dir, proc
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_interrupted_run_resumes_on_the_same_trajectory(model_runs, model, tmp_path):
+    # on one MPI rank: on several, read_restart gives the ranks their atoms in another order than
+    # the uninterrupted run holds them, and the round-off of the reordered force sums grows
+    # (docs/dem.md, checkpoints; tests/test_slurm.py measures it on two ranks)
+    outdir, meta = model_runs(model)
+    scene_file, run_dir, proc = run_until_first_checkpoint(with_model(TINY, model), tmp_path)
     time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)  # (with the MPI ranks)
     proc.wait()
@@ -249,15 +255,7 @@ def _processes_naming(text: str) -> list[int]:
 
 def test_a_terminated_run_stops_its_lammps_session_and_resumes(flow_run, tmp_path):
     outdir, meta = flow_run
-    scene_file = tmp_path / "scene.json"
-    scene_file.write_text(json.dumps(TINY))
-    run_dir = tmp_path / "run"
-    cmd = [sys.executable, "-m", "pysegregate.cli", "dem", str(scene_file), "-o", str(run_dir)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    checkpoint = run_dir / "checkpoints" / "restart.4000"
-    deadline = time.monotonic() + 120
-    while not checkpoint.is_file() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)
+    scene_file, run_dir, proc = run_until_first_checkpoint(TINY, tmp_path)
     worker = f"pysegregate.dem.worker {run_dir}"
     assert _processes_naming(worker), "no LAMMPS session process is running"
     proc.send_signal(signal.SIGTERM)  # to the command only, as kill or scancel of its job step would
