@@ -2,17 +2,18 @@
 # the reference protocol (settled to KE < 1e-6 m g d; the stratified starts of one density tilted
 # from rest; the other starts kicked by a velocity ramp at the tilt, the smallest that started
 # every seed measured: 1 sqrt(g d) for the ternary mixed start (2 of 3 beds stayed jammed tilted
-# from rest, seed 1 with the 0.25 ramp) and the opposed mixture, 0.25 for the mixed density start;
+# from rest, seed 1 with the 0.25 ramp) and the opposed stratified start, 2 for the opposed mixed
+# start (seed 3 stayed jammed with 1), 0.25 for the mixed density start (not yet measured);
 # a bed that stays jammed ends early and is reported stopped) and 3 seeds each:
 # a ternary size mixture (1 : 1.5 : 2, equal volume fractions) from mixed and from
 # [large, medium, small]; equal sizes of density ratio 2 from mixed and heavy on top; r = 2 with
 # the large grains 3 times as dense (size lifts them, density sinks them), mixed and with the
-# dense large grains on top, at 23 deg (the one angle measured where it flows steadily). Sizes and
-# costs: docs/mixtures.md.
+# dense large grains on top, at 23 deg (the one angle measured where it flows steadily). Run times
+# and costs: docs/reference-data.md (the mixtures campaign).
 #   PYTHONPATH=$PWD nohup nice -n 10 snakemake --cores 2 --configfile config/mixtures.yaml \
 #       --keep-going > mixtures.log 2>&1 &
 # `snakemake --cores 1 ship_data --configfile config/mixtures.yaml` packs finished scenes into
-# data/mixtures/ (data_dir below; none shipped yet).
+# data/mixtures/ (data_dir below; the ternary scenes are shipped).
 sweep:
   - mixtures:
       - &ternary
@@ -40,25 +41,35 @@ sweep:
     initial: [[light, heavy]]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 2000.0}}
+    # seed 1 at 2000: the light-heavy gap crosses zero at t = 620 and still grows 0.45 d per 200
+    # at the end, relaxing with a time of about 900, so it levels off near t = 5000
+    scene: {dem: {run_time: 5000.0}}
   - mixtures: [*density]
     initial: [mixed]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 2000.0, start: &kick {method: ramp, surface_velocity: 0.25}}}
+    scene: {dem: {run_time: 5000.0, start: {method: ramp, surface_velocity: 0.25}}}
   - mixtures:
-      - name: opposed
+      - &opposed
+        name: opposed
         species:
           - {name: small, diameter: 1.0, density: 1.0, fraction: 0.5}
           - {name: large, diameter: 2.0, density: 3.0, fraction: 0.5}
-    initial: [mixed, [small, large]]
+    initial: [mixed]
     # no steady dense flow at 25 deg: the mixed start (seed 1) accelerated to a bulk u_x of 23
     # sqrt(g d) (quarters of 1500: 5.3, 15.0, 20.5, 22.8); at 24 deg it accelerated as well once
     # started (2.2, 4.2, 5.0, 6.5 over 600), at 22 deg it stopped, and the 0.25 ramp left it jammed
-    # at 22 and 24 deg; at 23 deg, with the 1 sqrt(g d) ramp, it flows steadily (2.6, 2.7, 2.8)
+    # at 22 and 24 deg; at 23 deg it flows steadily (u_x 2.6-2.8, seeds 1 and 2 with the 1 sqrt(g d)
+    # ramp; seed 3 stayed jammed with it and flows with 2). At 1500 its centres of mass still drift
+    # (0.07 d between the last two quarters of seed 1), hence 3000.
     angles_deg: [23.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 1500.0, start: {method: ramp, surface_velocity: 1.0}}}
+    scene: {dem: {run_time: 3000.0, start: {method: ramp, surface_velocity: 2.0}}}
+  - mixtures: [*opposed]
+    initial: [[small, large]]
+    angles_deg: [23.0]
+    seeds: [1, 2, 3]
+    scene: {dem: {run_time: 3000.0, start: {method: ramp, surface_velocity: 1.0}}}
 
 scene:
   flow: {height: 15.0}
