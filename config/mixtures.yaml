@@ -59,9 +59,11 @@ sweep:
     # no steady dense flow at 25 deg: the mixed start (seed 1) accelerated to a bulk u_x of 23
     # sqrt(g d) (quarters of 1500: 5.3, 15.0, 20.5, 22.8); at 24 deg it accelerated as well once
     # started (2.2, 4.2, 5.0, 6.5 over 600), at 22 deg it stopped, and the 0.25 ramp left it jammed
-    # at 22 and 24 deg; at 23 deg it flows steadily (u_x 2.6-2.8, seeds 1 and 2 with the 1 sqrt(g d)
-    # ramp; seed 3 stayed jammed with it and flows with 2). At 1500 its centres of mass still drift
-    # (0.07 d between the last two quarters of seed 1), hence 3000.
+    # at 22 and 24 deg. At 23 deg seeds 1 and 2 flow steadily (u_x 2.6-2.8 with the 1 sqrt(g d)
+    # ramp, seed 1 also with 2), but seed 3 stayed jammed with 1 and accelerated with 2 (quarters of
+    # 400: 2.0, 3.7, 4.7, 6.1): 23 deg is at the edge of steady flow, and a run of this block must
+    # be checked for its flow outcome. At 1500 the centres of mass of seed 1 still drift (0.08 d
+    # between the last two quarters), hence 3000.
     angles_deg: [23.0]
     seeds: [1, 2, 3]
     scene: {dem: {run_time: 3000.0, start: {method: ramp, surface_velocity: 2.0}}}
