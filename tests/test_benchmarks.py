@@ -122,9 +122,12 @@ def test_verdict_predicts_a_mixture_from_its_other_start_and_judges_the_species_
     for row in rows:
         assert (row["group"], row["top"], row["bottom"]) == ("1 : 1.5 : 2, density 1 : 1 : 1", "large", "small")
         assert row["fitted_on"] == "ternary_large-medium-small_th25" and int(row["n_seeds"]) == 3
-    assert float(rows[0]["rms_y_com"]) < 0.5 * float(rows[0]["separation"])
-    assert rows[0]["worst"] in ("small", "medium", "large")
-    assert float(rows[0]["rms_y_com_worst"]) >= float(rows[0]["rms_y_com"])
+    # held out, the large grains are predicted within the verdict's 10 % of the separation (docs/mixtures.md),
+    # and the medium grains are the species missed most
+    assert rows[0]["fails"] == "False"
+    assert float(rows[0]["rms_y_com"]) < benchmark_module("verdict").FAIL_FRACTION * float(rows[0]["separation"])
+    assert rows[0]["worst"] == "medium" and float(rows[0]["rms_y_com_worst"]) > float(rows[0]["rms_y_com"])
+    assert float(rows[0]["rms_y_com_worst"]) == pytest.approx(float(rows[0]["rms_y_com_medium"]))
     # the transient momentum balance is binary-only: the row says so instead of a number
     assert "implemented for binary mixtures of equal density only" in rows[1]["error"]
 

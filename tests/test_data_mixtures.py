@@ -70,9 +70,10 @@ def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(sid):
     assert tau / end["pressure"].values[:, bulk].mean() == pytest.approx(TAN_THETA, abs=MU_TOLERANCE)
 
 
-@pytest.mark.parametrize("sid", [s for s in FINISHED if s.startswith(("ternary_", "density_"))])
+@pytest.mark.parametrize("sid", FINISHED)
 def test_larger_and_lighter_species_end_higher(sid):
-    """Of one density the larger species ends above the smaller; of one size the lighter above the heavier."""
+    """Of one density the larger species ends above the smaller; of one size the lighter above the heavier
+    (a pair that differs in both, as in the opposed mixture, is not judged)."""
     ds = data.load(sid, FOLDER)
     mixture = dataset_scene(ds).mixture
     com = last_quarter(ds)["y_com"]

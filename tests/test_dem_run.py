@@ -254,7 +254,7 @@ def _processes_naming(text: str) -> list[int]:
 
 
 def test_a_terminated_run_stops_its_lammps_session_and_resumes(flow_run, tmp_path):
-    outdir, meta = flow_run
+    _, meta = flow_run
     scene_file, run_dir, proc = run_until_first_checkpoint(TINY, tmp_path)
     worker = f"pysegregate.dem.worker {run_dir}"
     assert _processes_naming(worker), "no LAMMPS session process is running"
