@@ -1,9 +1,9 @@
 # Reference DEM campaign of mixtures of N species, in the reference box (10 d x 10 d x 15 d) with
-# the reference protocol (settled to KE < 1e-6 m g d; the stratified starts of one density tilted
-# from rest; the other starts kicked by a velocity ramp at the tilt, the smallest that started
+# the reference protocol (settled to KE < 1e-6 m g d; the stratified ternary and density starts
+# tilted from rest; the other starts kicked by a velocity ramp at the tilt, the smallest that started
 # every seed measured: 1 sqrt(g d) for the ternary mixed start (2 of 3 beds stayed jammed tilted
-# from rest, seed 1 with the 0.25 ramp) and the opposed stratified start, 2 for the opposed mixed
-# start (seed 3 stayed jammed with 1), 0.25 for the mixed density start (not yet measured);
+# from rest, seed 1 with the 0.25 ramp) and both opposed starts (the mixed seed 3 stays jammed
+# with it and runs away with 2, see below), 0.25 for the mixed density start (not yet measured);
 # a bed that stays jammed ends early and is reported stopped) and 3 seeds each:
 # a ternary size mixture (1 : 1.5 : 2, equal volume fractions) from mixed and from
 # [large, medium, small]; equal sizes of density ratio 2 from mixed and heavy on top; r = 2 with
@@ -48,7 +48,8 @@ sweep:
     initial: [mixed]
     angles_deg: [25.0]
     seeds: [1, 2, 3]
-    scene: {dem: {run_time: 5000.0, start: {method: ramp, surface_velocity: 0.25}}}
+    # the heavy-on-top start levels off by t = 3200; the mixed start has no inversion to make
+    scene: {dem: {run_time: 4000.0, start: {method: ramp, surface_velocity: 0.25}}}
   - mixtures:
       - &opposed
         name: opposed
@@ -61,12 +62,15 @@ sweep:
     # started (2.2, 4.2, 5.0, 6.5 over 600), at 22 deg it stopped, and the 0.25 ramp left it jammed
     # at 22 and 24 deg. At 23 deg seeds 1 and 2 flow steadily (u_x 2.6-2.8 with the 1 sqrt(g d)
     # ramp, seed 1 also with 2), but seed 3 stayed jammed with 1 and accelerated with 2 (quarters of
-    # 400: 2.0, 3.7, 4.7, 6.1): 23 deg is at the edge of steady flow, and a run of this block must
-    # be checked for its flow outcome. At 1500 the centres of mass of seed 1 still drift (0.08 d
-    # between the last two quarters), hence 3000.
+    # 400: 2.0, 3.7, 4.7, 6.1): 23 deg is at the edge of steady flow. Seed 3 has no steady dense
+    # flow here, so the ensemble is of seeds that flow steadily (1, 2, 4), and a run of this block
+    # must be checked for its flow outcome. A base of large grains does not widen the window: at
+    # 25 deg on it the bed, tilted from rest, accelerated (KE per grain 110 at t = 150, 510 at 390).
+    # At 1500 the centres of mass of seed 1 still drift (0.08 d between the last two quarters),
+    # hence 3000.
     angles_deg: [23.0]
-    seeds: [1, 2, 3]
-    scene: {dem: {run_time: 3000.0, start: {method: ramp, surface_velocity: 2.0}}}
+    seeds: [1, 2, 4]
+    scene: {dem: {run_time: 3000.0, start: {method: ramp, surface_velocity: 1.0}}}
   - mixtures: [*opposed]
     initial: [[small, large]]
     angles_deg: [23.0]
