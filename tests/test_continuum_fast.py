@@ -52,11 +52,11 @@ def test_kernels_equal_the_reference_operator(scene, rng):
     near_bounds = f.copy()
     near_bounds[:2], near_bounds[-2:] = (1e-9, 3e-9), (1.0 - 2e-9, 1.0 - 1e-10)
     out = np.empty(40)
-    for f in (f, at_bounds, near_bounds):
-        ref_rhs = system.rhs(f)
-        np.testing.assert_allclose(_rhs(f, model, out), ref_rhs, rtol=0, atol=1e-14 * np.abs(ref_rhs).max())
-        ref_jac = system.jacobian(f)
-        np.testing.assert_allclose(_jacobian(f, model), ref_jac, rtol=0, atol=1e-14 * np.abs(ref_jac).max())
+    for state in (f, at_bounds, near_bounds):
+        ref_rhs = system.rhs(state)
+        np.testing.assert_allclose(_rhs(state, model, out), ref_rhs, rtol=0, atol=1e-14 * np.abs(ref_rhs).max())
+        ref_jac = system.jacobian(state)
+        np.testing.assert_allclose(_jacobian(state, model), ref_jac, rtol=0, atol=1e-14 * np.abs(ref_jac).max())
 
 
 @pytest.mark.parametrize("scene, f_large", [
