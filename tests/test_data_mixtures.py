@@ -19,7 +19,7 @@ from pysegregate.analysis import Window
 from pysegregate.analysis.fields import bulk_mask, dataset_scene
 from pysegregate.sweep import build_scenes, held_out_peers, scene_seeds
 
-from test_data_reference import DOCS, MU_TOLERANCE, NOT_STEADY, PHI_RANGE, TAN_THETA, last_quarter, steady_value
+from test_data_reference import DOCS, MU_TOLERANCE, NOT_STEADY, PHI_RANGE, last_quarter, steady_value
 from test_workflow import read_config, valid
 
 CONFIG = valid(read_config("mixtures.yaml"))
@@ -67,7 +67,8 @@ def test_bulk_solids_fraction_and_friction_of_a_steady_chute_flow(sid):
     phi = float(end["phi"].values[:, bulk].mean())
     assert PHI_RANGE[0] < phi < PHI_RANGE[1], f"{sid}: bulk phi = {phi:.3f}"
     tau = np.abs(end["shear_stress"].values[:, bulk]).mean()
-    assert tau / end["pressure"].values[:, bulk].mean() == pytest.approx(TAN_THETA, abs=MU_TOLERANCE)
+    tan_theta = math.tan(dataset_scene(ds).flow.angle)  # the opposed mixture flows at 23 deg
+    assert tau / end["pressure"].values[:, bulk].mean() == pytest.approx(tan_theta, abs=MU_TOLERANCE)
 
 
 @pytest.mark.parametrize("sid", FINISHED)
