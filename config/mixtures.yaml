@@ -13,7 +13,7 @@
 #   PYTHONPATH=$PWD nohup nice -n 10 snakemake --cores 2 --configfile config/mixtures.yaml \
 #       --keep-going > mixtures.log 2>&1 &
 # `snakemake --cores 1 ship_data --configfile config/mixtures.yaml` packs finished scenes into
-# data/mixtures/ (data_dir below; the ternary scenes are shipped).
+# data/mixtures/ (data_dir below; every scene of it is shipped).
 sweep:
   - mixtures:
       - &ternary
