@@ -3,7 +3,7 @@
 # tilted from rest; the other starts kicked by a velocity ramp at the tilt, the smallest that started
 # every seed measured: 1 sqrt(g d) for the ternary mixed start (2 of 3 beds stayed jammed tilted
 # from rest, seed 1 with the 0.25 ramp) and both opposed starts (the mixed seed 3 stays jammed
-# with it and runs away with 2, see below), 0.25 for the mixed density start (not yet measured);
+# with it and runs away with 2, see below), 0.25 for the mixed density start (all 3 seeds flow with it);
 # a bed that stays jammed ends early and is reported stopped) and 3 seeds each:
 # a ternary size mixture (1 : 1.5 : 2, equal volume fractions) from mixed and from
 # [large, medium, small]; equal sizes of density ratio 2 from mixed and heavy on top; r = 2 with
