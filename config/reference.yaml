@@ -42,8 +42,9 @@ sweep:
   - {size_ratios: [2.0], initial: [mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: {dem: {run_time: 1200.0, start: {method: ramp, surface_velocity: 1.0}, outcome: {end_when_stopped: true}}}}
   - {size_ratios: [1.5], initial: [mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3], scene: *r15}
+  # r = 1.5 SNB: at 3000 its seed mean still rose by 0.07 d between the last two quarters (6.5 sem)
   - {size_ratios: [1.5], initial: [snb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
-     scene: {dem: {run_time: 3000.0}}}
+     scene: {dem: {run_time: 4000.0}}}
   - {size_ratios: [1.25], initial: [lnb, snb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: &r125 {dem: {run_time: 4000.0}}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.75], angles_deg: [25.0], seeds: [1, 2, 3], scene: *r125}
