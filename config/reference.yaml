@@ -45,11 +45,10 @@ sweep:
   # r = 1.5 SNB: at 3000 its seed mean still rose by 0.07 d between the last two quarters (6.5 sem)
   - {size_ratios: [1.5], initial: [snb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: {dem: {run_time: 4000.0}}}
-  - {size_ratios: [1.25], initial: [lnb, snb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
+  # r = 1.25 mixed: at 3000 its seed mean still rose by 0.18 d over the last quarter (limit 0.17 d)
+  - {size_ratios: [1.25], initial: [lnb, snb, mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: &r125 {dem: {run_time: 4000.0}}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.75], angles_deg: [25.0], seeds: [1, 2, 3], scene: *r125}
-  - {size_ratios: [1.25], initial: [mixed], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
-     scene: {dem: {run_time: 3000.0}}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.25], angles_deg: [25.0], seeds: [1, 2, 3],
      scene: {dem: {run_time: 6000.0}}}
 
