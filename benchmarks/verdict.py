@@ -262,7 +262,7 @@ def main() -> None:
     parser.add_argument("--closures", nargs="+", choices=CLOSURES, default=["particle_force"])
     parser.add_argument("--targets", nargs="+", choices=("y_com", "f_L", "both"), default=["y_com"])
     parser.add_argument("--predict", nargs="+", default=[], metavar="SCENE",
-                        help="predict only these scenes (names as in the table), each from the other files of its group")
+                        help="predict only these scenes (names as in the table), each from the files of its group that are not predicted")
     parser.add_argument("--own-fit", action="store_true",
                         help="also fit each scene to itself: how well the model can fit it, not a prediction")
     parser.add_argument("--no-literature", dest="literature", action="store_false", help="leave out the literature row")
