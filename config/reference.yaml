@@ -31,7 +31,12 @@ sweep:
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 2000.0, box: {x: 20.0, y: 20.0}}}}
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 2000.0}}}
+     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 4000.0}}}
+  # the same two boxes at r = 1.25 (about 10400 and 2600 grains; t90 is 1850 at H = 15)
+  - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
+     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0, box: {x: 20.0, y: 20.0}}}}
+  - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
+     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0}}}
   # the rest of the paper's scenes
   # r = 2 SNB and mixed beds can stay jammed when tilted from rest (1 of 3 SNB, 2 of 3 mixed seeds,
   # benchmarks/start_from_rest.py); SNB starts with the 0.25 sqrt(g d) ramp that started every seed;

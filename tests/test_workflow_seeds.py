@@ -60,17 +60,17 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     shared = config["scene"]["dem"]
     # what a block of the reference config sets (box and seed asserted below)
     own = ("run_time", "start", "base_diameter", "outcome", "box", "seed")
-    boxes = {"r2_fL0.5_lnb_th25_paper-box": ({"x": 20.0, "y": 20.0}, 30.0),
-             "r2_fL0.5_lnb_th25_tall": (shared["box"], 30.0)}
+    boxes = {f"r{r}_fL0.5_lnb_th25_{tag}": box for r in ("2", "1.25")
+             for tag, box in (("paper-box", ({"x": 20.0, "y": 20.0}, 30.0)), ("tall", (shared["box"], 30.0)))}
     for sid, scene in scenes.items():
         dem = scene["dem"]
         box, height = boxes.get(sid, (shared["box"], config["scene"]["flow"]["height"]))
         assert (dem["box"], scene["flow"]["height"]) == (box, height)
         assert dem.get("seed") == (1 if sid in boxes else None)  # one run each, of seed 1
         assert {k: v for k, v in dem.items() if k not in own} == {k: v for k, v in shared.items() if k not in own}
-    run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items()}
-    # r = 1.25 from LNB segregates slowest and runs longest, at f_L = 0.25 longest of all (its few
-    # large grains cross the whole layer); r = 2 is the fastest
+    run_time = {sid: scene["dem"]["run_time"] for sid, scene in scenes.items() if sid not in boxes}
+    # in the reference box, r = 1.25 from LNB segregates slowest and runs longest, at f_L = 0.25
+    # longest of all (its few large grains cross the whole layer); r = 2 is the fastest
     assert run_time["r1.25_fL0.25_lnb_th25"] == max(run_time.values())
     assert run_time["r1.25_fL0.5_lnb_th25"] > run_time["r1.5_fL0.5_lnb_th25"] > run_time["r2_fL0.5_lnb_th25"]
     assert run_time["r2_fL0.5_lnb_th25"] == min(run_time.values())
@@ -93,8 +93,9 @@ def test_bad_seeds_are_refused_naming_the_key(seeds, words):
 def test_reference_campaign_dag_runs_three_seeds_of_every_scene_and_averages_them(tmp_path):
     proc = snakemake(tmp_path, "-n", "-p", "--cores", "2", configfile="reference.yaml")
     counts = job_counts(proc.stdout)
-    # the 11 scenes and 3 protocol variants, 3 seeds each; the two box variants, one run each
-    assert (counts["scene_file"], counts.get("dem", 0), counts["dem_seed"], counts["reduce"]) == (16, 2, 42, 16)
+    # the 11 scenes and 3 protocol variants, 3 seeds each; the two box variants at r = 2 and 1.25,
+    # one run each
+    assert (counts["scene_file"], counts.get("dem", 0), counts["dem_seed"], counts["reduce"]) == (18, 4, 42, 18)
     reduce_cmd = re.search(rf"pysegregate reduce (.*?) --settings results/{MIXED}/", proc.stdout).group(1)
     assert reduce_cmd.split() == [f"results/{MIXED}/dem_seed{k}" for k in (1, 2, 3)]
     # the DEM runs start in sweep order: the protocol study (r = 2, then 1.5, from LNB) first
