@@ -26,12 +26,12 @@ sweep:
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1, 2, 3],
      tag: base-large, scene: {dem: {run_time: 1200.0, base_diameter: 2.0}}}
   # the paper's box (20 d x 20 d, settled H ~ 30 d) and the step between (10 d x 10 d, H ~ 30 d),
-  # one seed each: about 8600 and 2200 grains, 2000 sqrt(d/g) of flow (t90 grows about 2.2-fold
-  # from H = 15 to 30 in the model); one rank each, two runs at once
+  # one seed each: about 7500 and 1900 grains; the tall box was not steady at 2000 or 4000 sqrt(d/g)
+  # and was at 6000 (t90 2310, four times the reference box's), so both run 6000
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 2000.0, box: {x: 20.0, y: 20.0}}}}
+     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0, box: {x: 20.0, y: 20.0}}}}
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 4000.0}}}
+     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0}}}
   # the same two boxes at r = 1.25 (about 10400 and 2600 grains; t90 is 1850 at H = 15)
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0, box: {x: 20.0, y: 20.0}}}}
