@@ -32,7 +32,7 @@ sweep:
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0, box: {x: 20.0, y: 20.0}}}}
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0}}}
-  # the same two boxes at r = 1.25 (about 10400 and 2600 grains; t90 is 1850 at H = 15)
+  # the same two boxes at r = 1.25 (about 10000 and 2500 grains; t90 is 1850 at H = 15)
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0, box: {x: 20.0, y: 20.0}}}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
