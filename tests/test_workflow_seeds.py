@@ -74,6 +74,9 @@ def test_block_scene_sections_merge_key_by_key_over_the_shared_ones():
     assert run_time["r1.25_fL0.25_lnb_th25"] == max(run_time.values())
     assert run_time["r1.25_fL0.5_lnb_th25"] > run_time["r1.5_fL0.5_lnb_th25"] > run_time["r2_fL0.5_lnb_th25"]
     assert run_time["r2_fL0.5_lnb_th25"] == min(run_time.values())
+    # a layer twice as deep segregates for longer: each box variant outlasts its reference-box scene
+    for sid in boxes:
+        assert scenes[sid]["dem"]["run_time"] > run_time[sid.rsplit("_", 1)[0]], sid
     # the paper's protocol (tilt from rest) but where a bed jams, and in the ramp variants
     start = {sid: scene["dem"]["start"] for sid, scene in scenes.items()}
     ramped = {sid for sid, s in start.items() if s["method"] == "ramp"}
