@@ -27,16 +27,19 @@ sweep:
      tag: base-large, scene: {dem: {run_time: 1200.0, base_diameter: 2.0}}}
   # the paper's box (20 d x 20 d, settled H ~ 30 d) and the step between (10 d x 10 d, H ~ 30 d),
   # one seed each: about 7500 and 1900 grains; the tall box was not steady at 2000 or 4000 sqrt(d/g)
-  # and was at 6000 (t90 2310, four times the reference box's), so both run 6000
+  # and was at 6000 (t90 2310, four times the reference box's), so both run 6000; the runs
+  # shipped after it are reduced to 10 sqrt(d/g) window means (`reduce.time_window`) to fit data/
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0, box: {x: 20.0, y: 20.0}}}}
+     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0, box: {x: 20.0, y: 20.0}},
+                             reduce: &window {time_window: 10.0}}}
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0}}}
   # the same two boxes at r = 1.25 (about 10000 and 2500 grains; t90 is 1850 at H = 15)
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0, box: {x: 20.0, y: 20.0}}}}
+     tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0, box: {x: 20.0, y: 20.0}},
+                             reduce: *window}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0}}}
+     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 8000.0}, reduce: *window}}
   # the rest of the paper's scenes
   # r = 2 SNB and mixed beds can stay jammed when tilted from rest (1 of 3 SNB, 2 of 3 mixed seeds,
   # benchmarks/start_from_rest.py); SNB starts with the 0.25 sqrt(g d) ramp that started every seed;
