@@ -9,6 +9,7 @@ Each variant is given as NAME=FOLDER, a scene's results folder with one DEM run 
 * ``t90``: when y_com_L first covers 90 % of its change from t = 0 to its steady value (the mean
   over the last quarter), :func:`pysegregate.analysis.metrics.time_to_fraction`;
 * ``sep``: the steady separation y_com_L - y_com_S (last quarter);
+* ``t_cross``: when the large grains' centre of mass first passes the small grains' (LNB starts);
 * at the frame nearest ``t_peak`` and over the last quarter, where the layer moves and how: the
   slip u_x of the lowest bin (``u_base``), the bulk-mean shear rate, solids fraction and
   inertial number (bins of the bulk window, :func:`pysegregate.analysis.fields.bulk_mask`).
@@ -16,7 +17,8 @@ Each variant is given as NAME=FOLDER, a scene's results folder with one DEM run 
 With ``--until T`` every run is read up to t = T only (the last quarter is then that of
 [0, T]), so that variants run for different times compare over the same time. The table gives
 each quantity's mean over the seeds and their standard deviation (the seed-to-seed spread of one
-run), and with ``--json`` writes every seed's row.
+run), and with ``--json`` writes every seed's row. With two variants or more, each variant's seed-mean
+y_com_L and y_com_S are compared with the first variant's: their RMS difference over the time both ran.
 
     python benchmarks/protocol.py rest=results/r2_fL0.5_lnb_th25 ramp=results/r2_fL0.5_lnb_th25_ramp \\
         base-large=results/r2_fL0.5_lnb_th25_base-large
@@ -33,6 +35,7 @@ import statistics
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
 from _common import add_quick, finished_runs, tiny_lnb_results
 
@@ -42,7 +45,7 @@ from pysegregate.analysis.metrics import time_to_fraction
 from pysegregate.dem.outcome import read_history
 from pysegregate.reduce import reduce_run
 
-QUANTITIES = ("U_peak", "t_peak", "U_end", "t90", "sep", "u_base_peak", "u_base_end", "rate_peak", "rate_end",
+QUANTITIES = ("U_peak", "t_peak", "U_end", "t90", "sep", "t_cross", "u_base_peak", "u_base_end", "rate_peak", "rate_end",
               "phi_peak", "phi_end", "I_peak", "I_end")
 
 
@@ -51,8 +54,15 @@ def last_quarter(values: np.ndarray) -> np.ndarray:
     return values[3 * len(values) // 4:]
 
 
-def seed_row(run: Path, until: float = math.inf) -> dict:
-    """The quantities of one DEM run (see the module notes), from its first ``until`` sqrt(d/g)."""
+def crossing_time(time: np.ndarray, rising: np.ndarray, other: np.ndarray) -> float | None:
+    """First time at which ``rising`` (below ``other`` at the start) reaches ``other``, interpolated
+    linearly between frames; ``None`` when it never does."""
+    return time_to_fraction(time, rising - other, 0.0, level=1.0)
+
+
+def seed_row(run: Path, until: float = math.inf):
+    """The quantities of one DEM run (see the module notes), from its first ``until`` sqrt(d/g), and its
+    species' centres of mass (a dataset of ``y_com_L`` and ``y_com_S`` against time)."""
     history = read_history(run)
     t_hist, u_hist = np.asarray(history["time"]), np.asarray(history["u_x"])
     t_hist, u_hist = t_hist[t_hist <= until], u_hist[t_hist <= until]
@@ -76,13 +86,30 @@ def seed_row(run: Path, until: float = math.inf) -> dict:
         "U_peak": float(u_hist[peak]), "t_peak": float(t_hist[peak]), "U_end": float(last_quarter(u_hist).mean()),
         "t90": time_to_fraction(time, y_l, steady),
         "sep": float(last_quarter(y_l - y_s).mean()),
+        "t_cross": crossing_time(time, y_l, y_s),
         "u_base_peak": float(base[at_peak]), "u_base_end": float(np.nanmean(base[end])),
         "rate_peak": bulk_mean("shear_rate", at_peak), "rate_end": bulk_mean("shear_rate", end),
         "phi_peak": bulk_mean("phi", at_peak), "phi_end": bulk_mean("phi", end),
         "I_peak": bulk_mean(inertial, at_peak) if inertial else math.nan,
         "I_end": bulk_mean(inertial, end) if inertial else math.nan,
     }
-    return {k: (math.nan if v is None else v) for k, v in row.items()}
+    return {k: (math.nan if v is None else v) for k, v in row.items()}, ds[["y_com_L", "y_com_S"]]
+
+
+def com_differences(series: dict[str, list]) -> str:
+    """RMS difference of each variant's seed-mean y_com_L and y_com_S from the first variant's, in d,
+    over the time both ran (the other variant interpolated onto the first's times)."""
+    means = {name: xr.concat(runs, "seed", join="inner").mean("seed") for name, runs in series.items()}
+    first, *others = means
+    lines = []
+    for name in others:
+        reference = means[first]
+        common = reference.sel(time=reference.time <= float(means[name].time[-1]))
+        other = means[name].interp(time=common.time)
+        rms = {k: float(np.sqrt(np.nanmean((other[k] - common[k]).values ** 2))) for k in ("y_com_L", "y_com_S")}
+        lines.append(f"{name} against {first} over t <= {float(common.time[-1]):g}: RMS difference of y_com_L "
+                     f"{rms['y_com_L']:.2f} d, of y_com_S {rms['y_com_S']:.2f} d")
+    return "\n".join(lines)
 
 
 def summary(rows: list[dict]) -> dict:
@@ -123,13 +150,15 @@ def main() -> None:
         if not args.variants:
             parser.error("give NAME=FOLDER for each variant (or --quick)")
         folders = dict(v.split("=", 1) for v in args.variants)
-    results = {}
+    results, series = {}, {}
     for name, folder in folders.items():
         runs = finished_runs(folder)
         if not runs:
             raise SystemExit(f"{name}: no finished DEM run (dem_seed*/ or dem/ with metadata.json) in {folder}")
-        results[name] = [seed_row(run, args.until) for run in runs]
+        results[name], series[name] = zip(*(seed_row(run, args.until) for run in runs))
     print(table(results))
+    if len(series) > 1:
+        print(com_differences(series))
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
 

@@ -151,8 +151,23 @@ def test_protocol_until_reads_each_run_up_to_that_time():
     run = benchmark_module("_common").tiny_lnb_results("until-") / "dem_seed1"
     history = read_history(run)
     t, u = (np.asarray(history[k]) for k in ("time", "u_x"))
-    whole, half = protocol.seed_row(run), protocol.seed_row(run, until=20.0)
+    (whole, coms), (half, half_coms) = protocol.seed_row(run), protocol.seed_row(run, until=20.0)
     kept = u[t <= 20.0]
     assert half["t_peak"] <= 20.0 and half["U_peak"] == pytest.approx(kept.max())
     assert half["U_end"] == pytest.approx(kept[3 * len(kept) // 4:].mean())
     assert whole["U_end"] == pytest.approx(u[3 * len(u) // 4:].mean()) and whole["U_end"] != half["U_end"]
+    assert float(half_coms.time[-1]) <= 20.0 < float(coms.time[-1])
+    # the same run read to t = 20 is compared with its whole self over those 20 only: no difference
+    line = protocol.com_differences({"whole": [coms], "half": [half_coms]})
+    assert f"over t <= {float(half_coms.time[-1]):g}:" in line and line.endswith("y_com_L 0.00 d, of y_com_S 0.00 d")
+
+
+def test_protocol_crossing_time_is_where_the_large_grains_pass_the_small_ones():
+    protocol = benchmark_module("protocol")
+    time = np.array([0.0, 10.0, 20.0, 30.0, 40.0])
+    small = np.full(5, 5.0)
+    assert protocol.crossing_time(time, small + np.array([-2.0, -1.0, 1.0, 0.5, 2.0]), small) == pytest.approx(15.0)
+    assert protocol.crossing_time(time, small - np.array([2.0, 1.5, 1.0, 0.5, 0.1]), small) is None
+    row, coms = protocol.seed_row(benchmark_module("_common").tiny_lnb_results("cross-") / "dem_seed1")
+    gap = (coms["y_com_L"] - coms["y_com_S"]).values
+    assert gap[0] < 0 and np.isnan(row["t_cross"]) == (gap < 0).all()  # a large-near-base start
