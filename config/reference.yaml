@@ -37,12 +37,12 @@ sweep:
   # the same two boxes at r = 1.25 (about 10000 and 2500 grains; t90 is 1850 at H = 15); the tall
   # box was not steady at 8000 (y_com,L rose 1.3 d between the last two quarters, limit 0.63 d) and
   # its 2000-block means approach their end value with a time constant of about 2500, which meets
-  # the criterion near t = 12000-13000, so both run 13000
+  # the criterion near t = 12000-13000, so both run 13000 (the tall box in 20 sqrt(d/g) window means)
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 13000.0, box: {x: 20.0, y: 20.0}},
                              reduce: *window}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
-     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 13000.0}, reduce: *window}}
+     tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 13000.0}, reduce: {time_window: 20.0}}}
   # the rest of the paper's scenes
   # r = 2 SNB and mixed beds can stay jammed when tilted from rest (1 of 3 SNB, 2 of 3 mixed seeds,
   # benchmarks/start_from_rest.py); SNB starts with the 0.25 sqrt(g d) ramp that started every seed;
