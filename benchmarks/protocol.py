@@ -96,18 +96,23 @@ def seed_row(run: Path, until: float = math.inf):
     return {k: (math.nan if v is None else v) for k, v in row.items()}, ds[["y_com_L", "y_com_S"]]
 
 
+def com_rms_difference(reference: xr.Dataset, other: xr.Dataset) -> dict[str, float]:
+    """RMS difference of ``other``'s y_com_L and y_com_S from ``reference``'s, in d, over the time both
+    ran (``other`` interpolated onto ``reference``'s times), with ``t_end``, the last common time."""
+    common = reference.sel(time=reference.time <= float(other.time[-1]))
+    moved = other.interp(time=common.time)
+    rms = {k: float(np.sqrt(np.nanmean((moved[k] - common[k]).values ** 2))) for k in ("y_com_L", "y_com_S")}
+    return {**rms, "t_end": float(common.time[-1])}
+
+
 def com_differences(series: dict[str, list]) -> str:
-    """RMS difference of each variant's seed-mean y_com_L and y_com_S from the first variant's, in d,
-    over the time both ran (the other variant interpolated onto the first's times)."""
+    """One line per variant after the first: :func:`com_rms_difference` of its seed mean from the first's."""
     means = {name: xr.concat(runs, "seed", join="inner").mean("seed") for name, runs in series.items()}
     first, *others = means
     lines = []
     for name in others:
-        reference = means[first]
-        common = reference.sel(time=reference.time <= float(means[name].time[-1]))
-        other = means[name].interp(time=common.time)
-        rms = {k: float(np.sqrt(np.nanmean((other[k] - common[k]).values ** 2))) for k in ("y_com_L", "y_com_S")}
-        lines.append(f"{name} against {first} over t <= {float(common.time[-1]):g}: RMS difference of y_com_L "
+        rms = com_rms_difference(means[first], means[name])
+        lines.append(f"{name} against {first} over t <= {rms['t_end']:g}: RMS difference of y_com_L "
                      f"{rms['y_com_L']:.2f} d, of y_com_S {rms['y_com_S']:.2f} d")
     return "\n".join(lines)
 

@@ -158,8 +158,13 @@ def test_protocol_until_reads_each_run_up_to_that_time():
     assert whole["U_end"] == pytest.approx(u[3 * len(u) // 4:].mean()) and whole["U_end"] != half["U_end"]
     assert float(half_coms.time[-1]) <= 20.0 < float(coms.time[-1])
     # the same run read to t = 20 is compared with its whole self over those 20 only: no difference
+    assert protocol.com_rms_difference(coms, half_coms) == {"y_com_L": 0.0, "y_com_S": 0.0,
+                                                            "t_end": float(half_coms.time[-1])}
+    shifted = coms.assign(y_com_L=coms["y_com_L"] + 0.5)
+    assert protocol.com_rms_difference(coms, shifted)["y_com_L"] == pytest.approx(0.5)
     line = protocol.com_differences({"whole": [coms], "half": [half_coms]})
-    assert f"over t <= {float(half_coms.time[-1]):g}:" in line and line.endswith("y_com_L 0.00 d, of y_com_S 0.00 d")
+    assert line == (f"half against whole over t <= {float(half_coms.time[-1]):g}: "
+                    "RMS difference of y_com_L 0.00 d, of y_com_S 0.00 d")
 
 
 def test_protocol_crossing_time_is_where_the_large_grains_pass_the_small_ones():
