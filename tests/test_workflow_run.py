@@ -221,3 +221,23 @@ def test_with_keep_going_a_failing_scene_does_not_stop_the_others(run, tmp_path)
     log = (broken / "logs" / "figures.log").read_text()
     assert str(broken / "prediction.nc") in log or "r2_fL0.5_lnb_th25/prediction.nc" in log
     assert "Error in rule figures" in proc.stdout + proc.stderr
+
+
+def test_a_run_closed_before_its_run_time_is_named_with_the_command_that_continues_it(run, tmp_path):
+    work = tmp_path / "copy"
+    shutil.copytree(run["dir"], work)
+    rundir = work / "results" / INTERRUPTED / "dem"
+    # close the finished run at its first checkpoint, as when a long run is shipped part way
+    scene = yaml.safe_load((work / "results" / INTERRUPTED / "dem.yaml").read_text())
+    scene["dem"]["run_time"] = 25.0
+    short = tmp_path / "short.yaml"
+    short.write_text(yaml.safe_dump(scene))
+    subprocess.run(["pysegregate", "dem", str(short), "-o", str(rundir)], check=True, capture_output=True, timeout=120)
+    proc = snakemake(work, "-n", configfile="test.yaml")
+    said = proc.stdout + proc.stderr
+    forcerun = f"--forcerun results/{INTERRUPTED}/dem/metadata.json"
+    assert f"results/{INTERRUPTED}/dem was closed at t = 25 of the 100 sqrt(d/g)" in said and forcerun in said
+    assert "dem" not in job_counts(proc.stdout)
+    assert "results/r2_fL0.5_mixed_th25/dem was closed" not in said
+    # the command it names continues the run
+    assert job_counts(snakemake(work, "-n", *forcerun.split(), configfile="test.yaml").stdout)["dem"] == 1

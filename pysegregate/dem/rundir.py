@@ -22,12 +22,15 @@ Layout of a run folder (``pysegregate dem scene.yaml -o results/<scene-id>/dem/`
 Running the same command again resumes from the newest readable checkpoint; settling, which
 precedes the first checkpoint, is redone from the start if it was interrupted. Raising (or
 lowering) ``dem.run_time`` of a finished or interrupted run continues it the same way.
+A run closed at an earlier time than its scene's (``closed_early``) is complete to a workflow that
+only looks for ``metadata.json``.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import logging
 import os
 import shutil
@@ -39,7 +42,7 @@ from pysegregate.dem.engine import open_lammps
 from pysegregate.scene import Scene, SceneError
 
 __all__ = ["METADATA", "SETTLE", "SESSIONS", "ERROR", "SCENE", "latest_checkpoint", "dump_step",
-           "first_frame_kept", "continue_or_replace", "clear_stale_output"]
+           "first_frame_kept", "continue_or_replace", "clear_stale_output", "closed_early"]
 
 log = logging.getLogger("pysegregate.dem")
 
@@ -134,3 +137,16 @@ def clear_stale_output(outdir: Path) -> None:
     """Remove the dumps and checkpoints of an earlier, abandoned start of the run."""
     for stale in [*(outdir / inputs.DUMP_DIR).glob("dump.*"), *(outdir / inputs.CHECKPOINT_DIR).glob("restart.*")]:
         stale.unlink()
+
+
+def closed_early(outdir: str | Path, run_time: float) -> float | None:
+    """The run time a finished run in ``outdir`` was closed at, when shorter than ``run_time``.
+
+    ``None`` when the folder holds no finished run or one made for ``run_time`` or longer (a run
+    its flow outcome ended early, such as a jammed bed, keeps its scene's run_time and is not one).
+    """
+    path = Path(outdir, METADATA)
+    if not path.is_file():
+        return None
+    closed = float(json.loads(path.read_text())["scene"]["dem"]["run_time"])
+    return closed if closed < run_time else None

@@ -7,7 +7,8 @@ from snakemake.utils import validate
 
 from snakemake.logging import logger
 
-from pysegregate import data
+from pysegregate import data, load_scene
+from pysegregate.dem.rundir import closed_early
 from pysegregate.sweep import build_scenes, dem_runs, fields_sources, held_out_peers, scene_seeds, stage_settings
 
 
@@ -71,6 +72,25 @@ def seed_scene(scene, seed):
 def dem_metadata(wildcards):
     """The metadata.json of every DEM run of `wildcards.scene` (one per seed)."""
     return [f"results/{wildcards.scene}/{run}/metadata.json" for run in DEM_RUNS[wildcards.scene]]
+
+
+def warn_closed_early():
+    """Say which DEM runs were closed before their scene's run_time (Snakemake takes them as done)."""
+    for sid in DEM_IDS:
+        for run, seed in DEM_RUNS[sid].items():
+            outdir = f"results/{sid}/{run}"
+            if not os.path.isfile(f"{outdir}/metadata.json"):
+                continue
+            run_time = load_scene(seed_scene(sid, seed) if seed is not None else stage_scene(sid, "dem")).dem.run_time
+            closed = closed_early(outdir, run_time)
+            if closed is not None:
+                logger.warning(
+                    f"{outdir} was closed at t = {closed:g} of the {run_time:g} sqrt(d/g) its scene asks for, so it "
+                    f"counts as done; to continue it, add --forcerun {outdir}/metadata.json"
+                )
+
+
+warn_closed_early()
 
 
 def reference_fields(wildcards):
