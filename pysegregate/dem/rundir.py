@@ -142,11 +142,12 @@ def clear_stale_output(outdir: Path) -> None:
 def closed_early(outdir: str | Path, run_time: float) -> float | None:
     """The run time a finished run in ``outdir`` was closed at, when shorter than ``run_time``.
 
-    ``None`` when the folder holds no finished run or one made for ``run_time`` or longer (a run
-    its flow outcome ended early, such as a jammed bed, keeps its scene's run_time and is not one).
+    ``None`` when the folder holds no finished run, one that records no scene, or one made for
+    ``run_time`` or longer (a run its flow outcome ended early, such as a jammed bed, keeps its
+    scene's run_time and is not one).
     """
     path = Path(outdir, METADATA)
     if not path.is_file():
         return None
-    closed = float(json.loads(path.read_text())["scene"]["dem"]["run_time"])
-    return closed if closed < run_time else None
+    closed = json.loads(path.read_text()).get("scene", {}).get("dem", {}).get("run_time")
+    return float(closed) if closed is not None and closed < run_time else None
