@@ -128,14 +128,22 @@ def summary(rows: list[dict]) -> dict:
     return out
 
 
+def cell(mean: float, spread: float) -> str:
+    """``mean ± spread``; the mean alone for one seed, a dash where the runs have no value."""
+    if math.isnan(mean):
+        return "–"
+    return f"{mean:.3g}" if math.isnan(spread) else f"{mean:.3g} ± {spread:.2g}"
+
+
 def table(results: dict[str, list[dict]]) -> str:
     """A markdown table: one row per quantity, one column per variant (mean ± seed spread)."""
     names = list(results)
     stats = {name: summary(rows) for name, rows in results.items()}
-    lines = ["| quantity | " + " | ".join(f"{n} ({len(results[n])} seeds)" for n in names) + " |",
+    lines = ["| quantity | " + " | ".join(f"{n} ({len(results[n])} seed{'s' * (len(results[n]) > 1)})"
+                                          for n in names) + " |",
              "|---|" + "---|" * len(names)]
     for q in QUANTITIES:
-        cells = [f"{stats[n][q][0]:.3g} ± {stats[n][q][1]:.2g}" for n in names]
+        cells = [cell(*stats[n][q]) for n in names]
         lines.append(f"| {q} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

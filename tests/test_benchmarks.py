@@ -5,6 +5,7 @@ temporary working folder; the numbers they print are not asserted (they are meas
 that each script runs to its end and reports what it is for.
 """
 
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -176,3 +177,13 @@ def test_protocol_crossing_time_is_where_the_large_grains_pass_the_small_ones():
     row, coms = protocol.seed_row(benchmark_module("_common").tiny_lnb_results("cross-") / "dem_seed1")
     gap = (coms["y_com_L"] - coms["y_com_S"]).values
     assert gap[0] < 0 and np.isnan(row["t_cross"]) == (gap < 0).all()  # a large-near-base start
+
+
+def test_protocol_table_gives_the_seed_spread_only_where_there_are_seeds():
+    protocol = benchmark_module("protocol")
+    rows = [dict.fromkeys(protocol.QUANTITIES, math.nan) for _ in range(2)]
+    rows[0]["U_peak"], rows[1]["U_peak"] = 6.0, 8.0
+    lines = protocol.table({"one": rows[:1], "two": rows}).splitlines()
+    assert lines[0] == "| quantity | one (1 seed) | two (2 seeds) |"
+    assert f"| U_peak | 6 | 7 ± {math.sqrt(2):.2g} |" in lines
+    assert "| t_peak | – | – |" in lines
