@@ -27,8 +27,9 @@ sweep:
      tag: base-large, scene: {dem: {run_time: 1200.0, base_diameter: 2.0}}}
   # the paper's box (20 d x 20 d, settled H ~ 30 d) and the step between (10 d x 10 d, H ~ 30 d),
   # one seed each: about 7500 and 1900 grains; the tall box was not steady at 2000 or 4000 sqrt(d/g)
-  # and was at 6000 (t90 2310, four times the reference box's), so both run 6000; the runs
-  # shipped after it are reduced to 10 sqrt(d/g) window means (`reduce.time_window`) to fit data/
+  # and was at 6000 (t90 2310, four times the reference box's), so both run 6000 (the paper's box
+  # is steady there too, t90 2220); the runs shipped after the tall box are reduced to 10 sqrt(d/g)
+  # window means (`reduce.time_window`) to fit data/
   - {size_ratios: [2.0], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 6000.0, box: {x: 20.0, y: 20.0}},
                              reduce: &window {time_window: 10.0}}}
