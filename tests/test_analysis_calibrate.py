@@ -10,6 +10,7 @@ import yaml
 from _analysis_data import fields
 from pysegregate.analysis import IdentifiabilityError, Window, apply_fit, calibrate, calibrate_by_size_ratio, leave_one_out
 from pysegregate.analysis.calibration import dem_inertial_number, hydrostatic_inertial_number
+from pysegregate.analysis.fields import bulk_mask, dataset_scene, surface_height
 from pysegregate.cli import main
 from pysegregate.continuum.solve import solve
 from pysegregate.io import write_netcdf, write_yaml
@@ -78,6 +79,17 @@ def test_inertial_number_from_the_overburden_when_the_dumps_have_no_stress():
     value, source = dem_inertial_number(ds, Window(), theta)
     assert value == pytest.approx(inertial, rel=1e-12) and "hydrostatic" in source
     assert dem_inertial_number(ds.drop_vars("shear_rate"), Window(), theta) is None
+
+
+def test_the_bulk_ends_below_the_surface_of_the_frames_where_it_is_defined():
+    """A dilated layer that reaches the top bin has no surface in that frame (NaN): the others set it."""
+    y = BINS
+    ds = fields([0.0, 1.0, 2.0], y, np.full((3, y.size), 0.5), [5, 5, 5], [5, 5, 5])
+    ds["free_surface"] = ("time", [20.0, np.nan, 22.0], {"units": "d", "long_name": "free surface"})
+    assert surface_height(ds) == 21.0
+    assert y[bulk_mask(ds, Window(exclude_base=1.0, exclude_surface=2.0))].max() == 18.5
+    ds["free_surface"] = ("time", np.full(3, np.nan), {"units": "d", "long_name": "free surface"})
+    assert surface_height(ds) == dataset_scene(ds).flow.height
 
 
 def test_uncertainty_covers_the_truth_over_noise_seeds():

@@ -202,11 +202,11 @@ def check_pair(dem: xr.Dataset, prediction: xr.Dataset, what: str = "the predict
 def surface_height(ds: xr.Dataset) -> float:
     """Height of the free surface above the base (d).
 
-    The median of the ``free_surface(time)`` series of reduced DEM fields if the file has one,
-    else the scene's ``flow.height``.
+    The median of the ``free_surface(time)`` series of reduced DEM fields over the times it is
+    defined (it is not where a dilated layer reaches the top bin), else the scene's ``flow.height``.
     """
-    if "free_surface" in ds.data_vars:
-        return float(np.median(ds["free_surface"].values))
+    if "free_surface" in ds.data_vars and np.isfinite(ds["free_surface"].values).any():
+        return float(np.nanmedian(ds["free_surface"].values))
     return float(dataset_scene(ds).flow.height)
 
 
