@@ -39,10 +39,11 @@ sweep:
   # box was not steady at 8000 (y_com,L rose 1.3 d between the last two quarters, limit 0.63 d) and
   # its 2000-block means approach their end value with a time constant of about 2500, which meets
   # the criterion near t = 12000-13000, so both run 13000 (the tall box in 20 sqrt(d/g) window means;
-  # steady at 13000, drift 0.55 d against 0.67 d)
+  # steady at 13000, drift 0.55 d against 0.67 d); the paper's box dilates beyond 5 d of head room
+  # at its fastest (t ~ 500), so its bins reach 10 d above the settled layer
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: paper-box, scene: {flow: {height: 30.0}, dem: {run_time: 13000.0, box: {x: 20.0, y: 20.0}},
-                             reduce: *window}}
+                             reduce: {<<: *window, y_margin: 10.0}}}
   - {size_ratios: [1.25], initial: [lnb], f_large: [0.5], angles_deg: [25.0], seeds: [1],
      tag: tall, scene: {flow: {height: 30.0}, dem: {run_time: 13000.0}, reduce: {time_window: 20.0}}}
   # the rest of the paper's scenes
