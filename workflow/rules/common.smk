@@ -77,11 +77,11 @@ def dem_metadata(wildcards):
 def warn_closed_early():
     """Say which DEM runs were closed before their scene's run_time (Snakemake takes them as done)."""
     for sid in DEM_IDS:
-        for run, seed in DEM_RUNS[sid].items():
-            outdir = f"results/{sid}/{run}"
-            if not os.path.isfile(f"{outdir}/metadata.json"):
-                continue
-            run_time = load_scene(seed_scene(sid, seed) if seed is not None else stage_scene(sid, "dem")).dem.run_time
+        finished = [f"results/{sid}/{run}" for run in DEM_RUNS[sid] if os.path.isfile(f"results/{sid}/{run}/metadata.json")]
+        if not finished:
+            continue  # (the scene is parsed only for runs that may have been closed)
+        run_time = load_scene(stage_scene(sid, "dem")).dem.run_time  # the same for every seed
+        for outdir in finished:
             closed = closed_early(outdir, run_time)
             if closed is not None:
                 logger.warning(
